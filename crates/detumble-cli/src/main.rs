@@ -1,0 +1,43 @@
+//! `detumble`: the command-line front end of the detumble library.
+//!
+//! Exit codes: 0 success, 2 error (bad input or failure), following ripgrep's convention.
+
+mod dynamics_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Contact detumbling of tumbling space debris: dynamics, contact and control.
+#[derive(Parser, Debug)]
+#[command(name = "detumble", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Mass matrix, bias forces, ABA and CRBA accelerations, momentum and kinetic energy of a
+    /// URDF model for each state in a JSON file.
+    Dynamics(dynamics_cmd::DynamicsArgs),
+    /// Summarize a URDF model: bodies, joints, coordinates, couplings.
+    Model(dynamics_cmd::ModelArgs),
+    /// Write a seeded random tree as URDF (for cross-checks and benchmarks).
+    RandomTree(dynamics_cmd::RandomTreeArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
+        Command::Model(a) => dynamics_cmd::run_model(a),
+        Command::RandomTree(a) => dynamics_cmd::run_random_tree(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! Articulated-body algorithm for forward dynamics (RBDA Table 7.1, floating base as in §9.3).
+
+use super::Data;
+use crate::math::{Force, Mat6, Motion, Vec6};
+use crate::model::{Joint, Model};
+use nalgebra::{DVector, Matrix3, Vector3};
+
+/// Joint accelerations `ddq` for configuration `q`, velocity `v`, joint forces `tau` and
+/// external world-frame forces `f_ext` (per body, about the world origin). Writes `data.ddq`.
+///
+/// Symbols follow RBDA: `IA` = `ia`, `pA` = `pa`, `U`, `D`, `u`, `c`.
+pub fn aba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+) -> &'d DVector<f64> {
+    debug_assert_eq!(q.len(), model.nq());
+    debug_assert_eq!(v.len(), model.nv());
+    debug_assert_eq!(tau.len(), model.nv());
+    let bodies = model.bodies();
+    // pass 1: kinematics, velocity-product accelerations, bias forces
+    for (i, body) in bodies.iter().enumerate() {
+        let x = body.placement.compose(&body.joint.transform(&q[model.q_range(i)]));
+        data.parent_from_body[i] = x;
+        let vj = body.joint.motion(&v[model.v_range(i)]);
+        let (wfb, v_par) = match body.parent {
+            Some(p) => (data.world_from_body[p].compose(&x), x.act_inv_motion(&data.v[p])),
+            None => (x, Motion::ZERO),
+        };
+        data.world_from_body[i] = wfb;
+        let vi = v_par + vj;
+        data.v[i] = vi;
+        data.c[i] = vi.cross_motion(&vj);
+        let inertia = &body.inertia;
+        data.ia[i] = inertia.to_matrix();
+        let mut pa = vi.cross_force(&inertia.mul_motion(&vi));
+        if let Some(fe) = f_ext {
+            pa -= wfb.act_inv_force(&fe[i]);
+        }
+        data.pa[i] = pa;
+    }
+    // pass 2: articulated inertias and bias forces, leaves to root
+    for i in (0..model.nb()).rev() {
+        let body = &bodies[i];
+        let vr = model.v_range(i);
+        let ia = data.ia[i];
+        let pa = data.pa[i].to_vector();
+        let (ia_a, pa_a) = match body.joint {
+            Joint::Revolute { .. } | Joint::Prismatic { .. } => {
+                let s = body.joint.subspace_column(0).to_vector();
+                let u = ia * s;
+                let d = s.dot(&u);
+                let uu = tau[vr.start] - s.dot(&pa);
+                let dinv = 1.0 / d;
+                data.ab_u[i].set_column(0, &u);
+                data.ab_dinv[i][(0, 0)] = dinv;
+                data.ab_uu[i][0] = uu;
+                if body.parent.is_none() {
+                    continue;
+                }
+                let ia_a = ia - u * u.transpose() * dinv;
+                (ia_a, pa + ia_a * data.c[i].to_vector() + u * (uu * dinv))
+            }
+            Joint::Spherical => {
+                // S = [I3; 0]: U = IA[:, 0..3], D = IA[0..3, 0..3]
+                let u = ia.fixed_view::<6, 3>(0, 0).into_owned();
+                let d: Matrix3<f64> = ia.fixed_view::<3, 3>(0, 0).into_owned();
+                let dinv = d.try_inverse().unwrap_or_else(Matrix3::zeros);
+                let uu = Vector3::new(tau[vr.start], tau[vr.start + 1], tau[vr.start + 2]) - pa.fixed_rows::<3>(0);
+                data.ab_u[i].fixed_view_mut::<6, 3>(0, 0).copy_from(&u);
+                data.ab_dinv[i].fixed_view_mut::<3, 3>(0, 0).copy_from(&dinv);
+                data.ab_uu[i].fixed_rows_mut::<3>(0).copy_from(&uu);
+                if body.parent.is_none() {
+                    continue;
+                }
+                let udinv = u * dinv;
+                let ia_a = ia - udinv * u.transpose();
+                (ia_a, pa + ia_a * data.c[i].to_vector() + udinv * uu)
+            }
+            Joint::Free => {
+                // root only (checked at build): D = IA, u = tau - pA
+                let dinv = ia.cholesky().map(|c| c.inverse()).unwrap_or_else(Mat6::zeros);
+                data.ab_dinv[i] = dinv;
+                data.ab_uu[i] = Vec6::from_column_slice(&tau[vr]) - pa;
+                continue;
+            }
+            Joint::Fixed => {
+                if body.parent.is_none() {
+                    continue;
+                }
+                (ia, pa + ia * data.c[i].to_vector())
+            }
+        };
+        let p = body.parent.expect("non-root by construction");
+        let x = &data.parent_from_body[i];
+        data.ia[p] += x.act_mat6(&ia_a);
+        let fp = x.act_force(&Force::from_vector(&pa_a));
+        data.pa[p] += fp;
+    }
+    // pass 3: accelerations, root to leaves
+    let a0 = Motion::new(Vector3::zeros(), -model.gravity());
+    for (i, body) in bodies.iter().enumerate() {
+        let x = &data.parent_from_body[i];
+        let a_par = match body.parent {
+            Some(p) => x.act_inv_motion(&data.a[p]),
+            None => x.act_inv_motion(&a0),
+        };
+        let ap = (a_par + data.c[i]).to_vector();
+        let vs = model.v_index(i);
+        let ai = match body.joint {
+            Joint::Revolute { .. } | Joint::Prismatic { .. } => {
+                let u = data.ab_u[i].column(0);
+                let qdd = data.ab_dinv[i][(0, 0)] * (data.ab_uu[i][0] - u.dot(&ap));
+                data.ddq[vs] = qdd;
+                ap + body.joint.subspace_column(0).to_vector() * qdd
+            }
+            Joint::Spherical => {
+                let u = data.ab_u[i].fixed_view::<6, 3>(0, 0);
+                let dinv = data.ab_dinv[i].fixed_view::<3, 3>(0, 0);
+                let qdd = dinv * (data.ab_uu[i].fixed_rows::<3>(0) - u.transpose() * ap);
+                data.ddq.as_mut_slice()[vs..vs + 3].copy_from_slice(qdd.as_slice());
+                let mut a = ap;
+                a[0] += qdd[0];
+                a[1] += qdd[1];
+                a[2] += qdd[2];
+                a
+            }
+            Joint::Free => {
+                // IA (a' + qdd) = u  =>  qdd = IA^-1 u - a'
+                let qdd = data.ab_dinv[i] * data.ab_uu[i] - ap;
+                data.ddq.as_mut_slice()[vs..vs + 6].copy_from_slice(qdd.as_slice());
+                ap + qdd
+            }
+            Joint::Fixed => ap,
+        };
+        data.a[i] = Motion::from_vector(&ai);
+    }
+    &data.ddq
+}

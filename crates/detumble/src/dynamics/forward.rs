@@ -1,0 +1,37 @@
+//! Forward dynamics by CRBA + sparse `L^T D L` (RBDA §6.1 with §6.5).
+
+use super::cholesky::{ltdl_in_place, ltdl_solve_in_place};
+use super::crba::crba_from_placements;
+use super::{rnea, Data};
+use crate::error::Result;
+use crate::math::Force;
+use crate::model::Model;
+use nalgebra::DVector;
+
+/// Joint accelerations from `M(q) ddq = tau - h(q, v, f_ext)`, with `M` from CRBA and `h` from
+/// RNEA at zero acceleration, solved by the sparse factorization. Writes `data.mass_matrix`,
+/// `data.bias`, `data.chol`, `data.ddq`.
+pub fn forward_dynamics_crba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<&'d DVector<f64>> {
+    // h(q, v) = RNEA(q, v, 0): use ddq as the zero-acceleration scratch
+    data.ddq.fill(0.0);
+    let zero = std::mem::take(&mut data.ddq);
+    rnea(model, data, q, v, zero.as_slice(), f_ext);
+    data.ddq = zero;
+    data.bias.copy_from(&data.tau);
+    // M(q) on the placements that RNEA just computed
+    crba_from_placements(model, data);
+    data.chol.copy_from(&data.mass_matrix);
+    ltdl_in_place(&mut data.chol, model.dof_parent())?;
+    for k in 0..model.nv() {
+        data.ddq[k] = tau[k] - data.bias[k];
+    }
+    ltdl_solve_in_place(&data.chol, model.dof_parent(), data.ddq.as_mut_slice());
+    Ok(&data.ddq)
+}

@@ -1,0 +1,42 @@
+//! Forward kinematics: poses, twists and spatial accelerations of every body (RBDA §4.4).
+
+use super::Data;
+use crate::math::Motion;
+use crate::model::Model;
+
+/// Computes body placements for `q`, and if given, twists for `v` and spatial accelerations
+/// for `a` (all in body frames; accelerations exclude gravity).
+///
+/// `q` has length `nq`, `v` and `a` length `nv`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
+    debug_assert_eq!(q.len(), model.nq());
+    for (i, body) in model.bodies().iter().enumerate() {
+        let qi = &q[model.q_range(i)];
+        // placement: parent_from_body = placement * X_J(q)
+        let xj = body.joint.transform(qi);
+        let x = body.placement.compose(&xj);
+        data.parent_from_body[i] = x;
+        data.world_from_body[i] = match body.parent {
+            Some(p) => data.world_from_body[p].compose(&x),
+            None => x,
+        };
+        let Some(v) = v else { continue };
+        // twist: v_i = X_up v_parent + S qdot
+        let vr = model.v_range(i);
+        let vj = body.joint.motion(&v[vr.clone()]);
+        let v_par = match body.parent {
+            Some(p) => x.act_inv_motion(&data.v[p]),
+            None => Motion::ZERO,
+        };
+        let vi = v_par + vj;
+        data.v[i] = vi;
+        let Some(a) = a else { continue };
+        // acceleration: a_i = X_up a_parent + S qddot + v_i x S qdot
+        let aj = body.joint.motion(&a[vr]);
+        let a_par = match body.parent {
+            Some(p) => x.act_inv_motion(&data.a[p]),
+            None => Motion::ZERO,
+        };
+        data.a[i] = a_par + aj + vi.cross_motion(&vj);
+    }
+}

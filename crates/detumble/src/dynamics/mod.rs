@@ -1,0 +1,34 @@
+//! Rigid-body dynamics algorithms, one per file, written against a preallocated [`Data`].
+//!
+//! | function | writes in `Data` |
+//! |---|---|
+//! | [`forward_kinematics`] | `parent_from_body`, `world_from_body`, `v`, `a` |
+//! | [`rnea`] | kinematics + `f`, `tau` |
+//! | [`crba`] | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
+//! | [`aba`] | kinematics + `ia`, `pa`, `c`, `ddq` |
+//! | [`forward_dynamics_crba`] | `rnea` + `crba` + `chol`, `ddq` |
+//! | [`reduced_dynamics`] | tree quantities + `mass_matrix_r`, `bias_r` |
+//!
+//! External forces `f_ext` are given per body as spatial forces **in world coordinates, about
+//! the world origin** (so a force `F` at world point `p` is `Force { ang: p x F, lin: F }`).
+
+pub mod aba;
+pub mod cholesky;
+pub mod crba;
+pub mod data;
+pub mod forward;
+pub mod jacobian;
+pub mod kinematics;
+pub mod momentum;
+pub mod reduced;
+pub mod rnea;
+
+pub use aba::aba;
+pub use crba::crba;
+pub use data::Data;
+pub use forward::forward_dynamics_crba;
+pub use jacobian::{body_jacobian, point_jacobian, Frame};
+pub use kinematics::forward_kinematics;
+pub use momentum::{center_of_mass, kinetic_energy, momentum};
+pub use reduced::{reduced_dynamics, reduced_forward_dynamics};
+pub use rnea::rnea;

@@ -1,0 +1,55 @@
+//! Dynamics in reduced (coupled) coordinates: `M_r = G^T M G`, `h_r = G^T (h + M gamma)`.
+//! See [`crate::model::coupling`] for the definitions.
+
+use super::cholesky::{ltdl_in_place, ltdl_solve_in_place};
+use super::crba::crba_from_placements;
+use super::{rnea, Data};
+use crate::error::Result;
+use crate::math::Force;
+use crate::model::Model;
+
+/// Reduced mass matrix and bias forces at reduced configuration `q_r` and velocity `v_r`,
+/// with world-frame external forces `f_ext` (per body) mapped through `G^T`. Writes
+/// `data.q_tree`, `data.v_tree`, `data.a_tree` (= gamma), `data.mass_matrix`,
+/// `data.mass_matrix_r` and `data.bias_r`.
+pub fn reduced_dynamics(model: &Model, data: &mut Data, q_r: &[f64], v_r: &[f64], f_ext: Option<&[Force]>) {
+    let red = model.reduction();
+    debug_assert_eq!(q_r.len(), red.nq());
+    debug_assert_eq!(v_r.len(), red.nv());
+    // expand to the tree: q = g(q_r), v = G v_r, gamma = Gdot v_r
+    red.expand_q(q_r, data.q_tree.as_mut_slice());
+    red.expand_v(q_r, v_r, data.v_tree.as_mut_slice());
+    data.bias_r.fill(0.0);
+    let zero = std::mem::take(&mut data.bias_r);
+    red.expand_a(q_r, v_r, zero.as_slice(), data.a_tree.as_mut_slice());
+    data.bias_r = zero;
+    // h + M gamma = RNEA(q, v, gamma, f_ext)
+    let (q, v, g) =
+        (std::mem::take(&mut data.q_tree), std::mem::take(&mut data.v_tree), std::mem::take(&mut data.a_tree));
+    rnea(model, data, q.as_slice(), v.as_slice(), g.as_slice(), f_ext);
+    (data.q_tree, data.v_tree, data.a_tree) = (q, v, g);
+    red.reduce_force(q_r, data.tau.as_slice(), data.bias_r.as_mut_slice());
+    // M on the placements RNEA computed, then G^T M G
+    crba_from_placements(model, data);
+    red.reduce_matrix(q_r, &data.mass_matrix, &mut data.mass_matrix_r);
+}
+
+/// Reduced accelerations from `M_r a_r = tau_r - h_r`, into `data.ddq_r`.
+pub fn reduced_forward_dynamics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q_r: &[f64],
+    v_r: &[f64],
+    tau_r: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<&'d nalgebra::DVector<f64>> {
+    reduced_dynamics(model, data, q_r, v_r, f_ext);
+    let lambda = model.reduction().dof_parent();
+    data.chol_r.copy_from(&data.mass_matrix_r);
+    ltdl_in_place(&mut data.chol_r, lambda)?;
+    for k in 0..tau_r.len() {
+        data.ddq_r[k] = tau_r[k] - data.bias_r[k];
+    }
+    ltdl_solve_in_place(&data.chol_r, lambda, data.ddq_r.as_mut_slice());
+    Ok(&data.ddq_r)
+}

@@ -1,0 +1,144 @@
+//! Rigid-body spatial inertia (RBDA §2.13), stored compactly about the frame origin.
+
+use super::{skew, Force, Mat3, Mat6, Motion, Transform, Vec3};
+
+/// Spatial inertia of a rigid body expressed in some frame `F`, about `F`'s origin.
+///
+/// Stored as the mass, the first mass moment `h = m c` and the rotational inertia about the
+/// origin `i_o = I_c - m [c x]^2`; the 6 x 6 form is `[[i_o, [h x]], [[h x]^T, m 1]]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialInertia {
+    /// Mass [kg].
+    pub mass: f64,
+    /// First mass moment `m c` in frame `F` [kg m].
+    pub h: Vec3,
+    /// Rotational inertia about `F`'s origin, in `F`'s axes [kg m^2].
+    pub i_o: Mat3,
+}
+
+impl Default for SpatialInertia {
+    fn default() -> Self {
+        Self::ZERO
+    }
+}
+
+impl SpatialInertia {
+    /// The zero (massless) inertia.
+    pub const ZERO: SpatialInertia = SpatialInertia {
+        mass: 0.0,
+        h: Vec3::new(0.0, 0.0, 0.0),
+        i_o: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass [kg], centre of mass `com` in `F` [m] and rotational inertia about the centre
+    /// of mass in `F`'s axes [kg m^2] (`mcI` in spatial_v2).
+    pub fn from_com(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
+        let cx = skew(&com);
+        Self { mass, h: com * mass, i_o: inertia_com - cx * cx * mass }
+    }
+
+    /// Centre of mass in `F` [m] (zero for a massless body).
+    pub fn com(&self) -> Vec3 {
+        if self.mass > 0.0 {
+            self.h / self.mass
+        } else {
+            Vec3::zeros()
+        }
+    }
+
+    /// Rotational inertia about the centre of mass, in `F`'s axes [kg m^2].
+    pub fn inertia_com(&self) -> Mat3 {
+        if self.mass > 0.0 {
+            let c = self.h / self.mass;
+            let cx = skew(&c);
+            self.i_o + cx * cx * self.mass
+        } else {
+            self.i_o
+        }
+    }
+
+    /// Momentum `I v` of a body moving with twist `v` (both in `F`).
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force { ang: self.i_o * v.ang + self.h.cross(&v.lin), lin: v.lin * self.mass - self.h.cross(&v.ang) }
+    }
+
+    /// The same inertia expressed in frame `a`, given `a_from_f` (RBDA eq. 2.66 for rigid bodies).
+    #[inline]
+    pub fn transformed(&self, a_from_f: &Transform) -> SpatialInertia {
+        let r = &a_from_f.rot;
+        let p = &a_from_f.trans;
+        let hr = r * self.h;
+        let irot = r * self.i_o * r.transpose();
+        let px = skew(p);
+        let hx = skew(&hr);
+        let i_o = irot - (hx * px + px * hx) - px * px * self.mass;
+        SpatialInertia { mass: self.mass, h: hr + p * self.mass, i_o }
+    }
+
+    /// The 6 x 6 matrix in `[ang; lin]` order.
+    pub fn to_matrix(&self) -> Mat6 {
+        let mut m = Mat6::zeros();
+        let hx = skew(&self.h);
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i_o);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Mat3::identity() * self.mass));
+        m
+    }
+
+    /// Kinetic energy of a body moving with twist `v` [J].
+    #[inline]
+    pub fn kinetic_energy(&self, v: &Motion) -> f64 {
+        0.5 * v.dot(&self.mul_motion(v))
+    }
+
+    /// Checks physical consistency: finite, mass >= 0, symmetric inertia at the centre of mass
+    /// with non-negative principal moments that satisfy the triangle inequalities.
+    /// Returns a description of the first violation.
+    pub fn check_physical(&self) -> Result<(), String> {
+        if !self.mass.is_finite() || self.h.iter().any(|x| !x.is_finite()) || self.i_o.iter().any(|x| !x.is_finite()) {
+            return Err("inertia has a non-finite entry".into());
+        }
+        if self.mass < 0.0 {
+            return Err(format!("negative mass {} kg", self.mass));
+        }
+        let ic = self.inertia_com();
+        let scale = ic.amax().max(1e-300);
+        let asym = (ic - ic.transpose()).amax();
+        if asym > 1e-9 * scale {
+            return Err(format!("rotational inertia is not symmetric (asymmetry {asym:e})"));
+        }
+        let eig = nalgebra::SymmetricEigen::new(ic).eigenvalues;
+        let tol = 1e-9 * scale;
+        let mut e = [eig[0], eig[1], eig[2]];
+        e.sort_by(f64::total_cmp);
+        if e[0] < -tol {
+            return Err(format!("principal moment {:e} kg m^2 is negative", e[0]));
+        }
+        if e[0] + e[1] < e[2] - tol {
+            return Err(format!(
+                "principal moments {:e}, {:e}, {:e} kg m^2 violate the triangle inequality",
+                e[0], e[1], e[2]
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl std::ops::Add for SpatialInertia {
+    type Output = SpatialInertia;
+    #[inline]
+    fn add(self, o: SpatialInertia) -> SpatialInertia {
+        SpatialInertia { mass: self.mass + o.mass, h: self.h + o.h, i_o: self.i_o + o.i_o }
+    }
+}
+
+impl std::ops::AddAssign for SpatialInertia {
+    #[inline]
+    fn add_assign(&mut self, o: SpatialInertia) {
+        self.mass += o.mass;
+        self.h += o.h;
+        self.i_o += o.i_o;
+    }
+}

@@ -1,0 +1,155 @@
+//! Rigid transforms acting on spatial vectors (Plücker transforms, RBDA §2.8).
+
+use super::{skew, Force, Mat3, Mat6, Motion, Vec3};
+
+/// Rigid transform `a_from_b`: maps coordinates expressed in frame `b` into frame `a`.
+///
+/// `rot` is the rotation matrix `R_ab` (columns: `b`'s axes in `a`), `trans` the position
+/// of `b`'s origin expressed in `a` [m]. A point maps as `p_a = rot * p_b + trans`.
+/// This is Pinocchio's `SE3` (`aMb`); RBDA's `X` from `a` to `b` is `act_inv` here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    /// Rotation `R_ab` (coordinates in `b` to coordinates in `a`).
+    pub rot: Mat3,
+    /// Origin of `b` expressed in `a` [m].
+    pub trans: Vec3,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Transform {
+    /// The identity transform.
+    pub const IDENTITY: Transform =
+        Transform { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), trans: Vec3::new(0.0, 0.0, 0.0) };
+
+    /// Builds from rotation and translation.
+    #[inline]
+    pub fn new(rot: Mat3, trans: Vec3) -> Self {
+        Self { rot, trans }
+    }
+
+    /// Pure translation by `trans` [m].
+    #[inline]
+    pub fn from_translation(trans: Vec3) -> Self {
+        Self { rot: Mat3::identity(), trans }
+    }
+
+    /// Pure rotation.
+    #[inline]
+    pub fn from_rotation(rot: Mat3) -> Self {
+        Self { rot, trans: Vec3::zeros() }
+    }
+
+    /// Composition `self * other`: (`a_from_b`) * (`b_from_c`) = `a_from_c`.
+    #[inline]
+    pub fn compose(&self, other: &Transform) -> Transform {
+        Transform { rot: self.rot * other.rot, trans: self.trans + self.rot * other.trans }
+    }
+
+    /// Inverse: `b_from_a`.
+    #[inline]
+    pub fn inverse(&self) -> Transform {
+        let rt = self.rot.transpose();
+        Transform { rot: rt, trans: -(rt * self.trans) }
+    }
+
+    /// `self.inverse() * other` without forming the inverse.
+    #[inline]
+    pub fn inv_compose(&self, other: &Transform) -> Transform {
+        let rt = self.rot.transpose();
+        Transform { rot: rt * other.rot, trans: rt * (other.trans - self.trans) }
+    }
+
+    /// Maps a point from `b` to `a` [m].
+    #[inline]
+    pub fn act_point(&self, p: &Vec3) -> Vec3 {
+        self.rot * p + self.trans
+    }
+
+    /// Maps a point from `a` to `b` [m].
+    #[inline]
+    pub fn act_inv_point(&self, p: &Vec3) -> Vec3 {
+        self.rot.tr_mul(&(p - self.trans))
+    }
+
+    /// Motion expressed in `b` to motion expressed in `a` (about `a`'s origin).
+    #[inline]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let ang = self.rot * m.ang;
+        Motion { ang, lin: self.rot * m.lin + self.trans.cross(&ang) }
+    }
+
+    /// Motion expressed in `a` to motion expressed in `b`.
+    #[inline]
+    pub fn act_inv_motion(&self, m: &Motion) -> Motion {
+        Motion { ang: self.rot.tr_mul(&m.ang), lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))) }
+    }
+
+    /// Force expressed in `b` to force expressed in `a` (moment about `a`'s origin).
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let lin = self.rot * f.lin;
+        Force { ang: self.rot * f.ang + self.trans.cross(&lin), lin }
+    }
+
+    /// Force expressed in `a` to force expressed in `b`.
+    #[inline]
+    pub fn act_inv_force(&self, f: &Force) -> Force {
+        Force { ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))), lin: self.rot.tr_mul(&f.lin) }
+    }
+
+    /// 6 x 6 matrix of `act_motion` in `[ang; lin]` order.
+    pub fn motion_matrix(&self) -> Mat6 {
+        let mut x = Mat6::zeros();
+        x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
+        x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rot);
+        x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(skew(&self.trans) * self.rot));
+        x
+    }
+
+    /// 6 x 6 matrix of `act_force` in `[ang; lin]` order (the inverse transpose of
+    /// [`Transform::motion_matrix`]).
+    pub fn force_matrix(&self) -> Mat6 {
+        let mut x = Mat6::zeros();
+        x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
+        x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rot);
+        x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(skew(&self.trans) * self.rot));
+        x
+    }
+
+    /// Expresses a general symmetric 6 x 6 spatial operator (e.g. an articulated-body
+    /// inertia) given in `b` in frame `a`: `Xf * I * Xm^-1` (RBDA eq. 2.66).
+    pub fn act_mat6(&self, i_b: &Mat6) -> Mat6 {
+        let r = &self.rot;
+        let a = i_b.fixed_view::<3, 3>(0, 0);
+        let b = i_b.fixed_view::<3, 3>(0, 3);
+        let c = i_b.fixed_view::<3, 3>(3, 3);
+        // rotate the three blocks
+        let ar = r * a * r.transpose();
+        let br = r * b * r.transpose();
+        let cr = r * c * r.transpose();
+        // shift the reference point by trans: P = [trans x]
+        let p = skew(&self.trans);
+        let pbt = p * br.transpose();
+        let b_new = br + p * cr;
+        let a_new = ar + pbt + pbt.transpose() - p * cr * p;
+        let mut out = Mat6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_new);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_new);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_new.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&cr);
+        out
+    }
+}
+
+impl std::ops::Mul for Transform {
+    type Output = Transform;
+    #[inline]
+    fn mul(self, o: Transform) -> Transform {
+        self.compose(&o)
+    }
+}

@@ -1,0 +1,100 @@
+//! Algorithms against each other (spatial_v2's checkDynamics, Pinocchio's unit tests):
+//! ABA(RNEA(q, v, a)) = a; CRBA a + RNEA(q, v, 0) = RNEA(q, v, a); M rebuilt column by column
+//! from RNEA equals CRBA; CRBA + LTDL forward dynamics equals ABA.
+//!
+//! Tolerance: 1e-10 relative (max-norm, floor 1). The algorithms share no code path beyond
+//! the joint transforms, so agreement is limited only by round-off, which for trees of up to
+//! 40 bodies and condition numbers up to ~1e6 stays below 1e-11.
+
+mod common;
+
+use common::{dual_arm, random_trees, rel_err};
+use detumble::dynamics::{aba, crba, forward_dynamics_crba, rnea, Data};
+use detumble::model::random::{random_configuration, random_vector, Rng};
+use detumble::Model;
+
+const TOL: f64 = 1e-10;
+
+fn check_model(model: &Model, seed: u64, samples: usize) {
+    let mut rng = Rng::new(seed);
+    let mut data = Data::new(model);
+    let nv = model.nv();
+    for s in 0..samples {
+        let q = random_configuration(model, &mut rng);
+        let v = random_vector(nv, 1.0, &mut rng);
+        let a = random_vector(nv, 1.0, &mut rng);
+        let tau = rnea(model, &mut data, &q, &v, &a, None).as_slice().to_vec();
+        let ddq = aba(model, &mut data, &q, &v, &tau, None).as_slice().to_vec();
+        let e = rel_err(&ddq, &a, 1.0);
+        assert!(e < TOL, "{} sample {s}: ABA(RNEA(a)) != a, rel err {e:e}", model.name());
+
+        let bias = rnea(model, &mut data, &q, &v, &vec![0.0; nv], None).as_slice().to_vec();
+        let m = crba(model, &mut data, &q).clone();
+        let ma: Vec<f64> =
+            (&m * nalgebra::DVector::from_column_slice(&a)).iter().zip(&bias).map(|(x, b)| x + b).collect();
+        let e = rel_err(&ma, &tau, 1.0);
+        assert!(e < TOL, "{} sample {s}: CRBA a + h != RNEA, rel err {e:e}", model.name());
+
+        // M column by column from RNEA(q, 0, e_k) (no velocity, no gravity)
+        let zero = vec![0.0; nv];
+        for k in 0..nv {
+            let mut ek = vec![0.0; nv];
+            ek[k] = 1.0;
+            let col = rnea(model, &mut data, &q, &zero, &ek, None).as_slice().to_vec();
+            let e = rel_err(&col, m.column(k).as_slice(), 1.0);
+            assert!(e < TOL, "{} sample {s}: M column {k} from RNEA differs from CRBA, rel err {e:e}", model.name());
+        }
+        // symmetric
+        assert!((&m - m.transpose()).amax() <= 1e-14 * m.amax());
+
+        let fd = forward_dynamics_crba(model, &mut data, &q, &v, &tau, None).unwrap().as_slice().to_vec();
+        let e = rel_err(&fd, &a, 1.0);
+        assert!(e < TOL, "{} sample {s}: CRBA+LTDL forward dynamics != a, rel err {e:e}", model.name());
+    }
+}
+
+#[test]
+fn random_trees_all_algorithms_agree() {
+    let trees = random_trees();
+    assert!(trees.len() >= 20);
+    assert!(trees.iter().any(|m| m.nb() == 40), "the set includes a 40-body tree");
+    for (k, m) in trees.iter().enumerate() {
+        check_model(m, 100 + k as u64, 5);
+    }
+}
+
+#[test]
+fn dual_arm_all_algorithms_agree() {
+    let m = dual_arm();
+    assert_eq!(m.nq(), 29);
+    assert_eq!(m.nv(), 28);
+    check_model(&m, 7, 20);
+}
+
+#[test]
+fn external_forces_enter_as_jacobian_transpose() {
+    // RNEA with f_ext equals RNEA without minus J^T w (world wrench about the origin)
+    use detumble::dynamics::{body_jacobian, Frame};
+    use detumble::math::{Force, Vec3};
+    let model = dual_arm();
+    let mut data = Data::new(&model);
+    let mut rng = Rng::new(3);
+    let nv = model.nv();
+    let q = random_configuration(&model, &mut rng);
+    let v = random_vector(nv, 1.0, &mut rng);
+    let a = random_vector(nv, 1.0, &mut rng);
+    let mut fext = vec![Force::ZERO; model.nb()];
+    let b = model.nb() - 2;
+    fext[b] = Force::new(Vec3::new(0.3, -0.2, 0.5), Vec3::new(1.0, 2.0, -3.0));
+    let tau0 = rnea(&model, &mut data, &q, &v, &a, None).clone();
+    let tau1 = rnea(&model, &mut data, &q, &v, &a, Some(&fext)).clone();
+    let mut j = nalgebra::DMatrix::zeros(6, nv);
+    body_jacobian(&model, &data, b, Frame::World, &mut j);
+    let jt_f = j.transpose() * fext[b].to_vector();
+    let expect: Vec<f64> = tau0.iter().zip(jt_f.iter()).map(|(t, f)| t - f).collect();
+    let e = rel_err(tau1.as_slice(), &expect, 1.0);
+    assert!(e < TOL, "rel err {e:e}");
+    // and ABA with the same forces inverts it
+    let ddq = aba(&model, &mut data, &q, &v, tau1.as_slice(), Some(&fext)).clone();
+    assert!(rel_err(ddq.as_slice(), &a, 1.0) < TOL);
+}
