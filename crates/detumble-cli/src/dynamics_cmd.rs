@@ -10,7 +10,7 @@ use detumble::dynamics::{
 use detumble::model::random::{random_tree, TreeOptions};
 use detumble::model::urdf::{load_urdf, to_urdf, RootJoint};
 use detumble::Model;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// How the URDF root link is attached.
@@ -80,20 +80,84 @@ pub struct RandomTreeArgs {
     no_fixed: bool,
 }
 
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
+/// One input state; `None` entries are JSON `null` (what serializers write for NaN).
+#[derive(Debug)]
 struct StateIn {
     q: Vec<Option<f64>>,
     v: Vec<Option<f64>>,
-    #[serde(default)]
     tau: Option<Vec<Option<f64>>>,
 }
 
-#[derive(Deserialize, Debug)]
-#[serde(untagged)]
-enum StatesFile {
-    Wrapped { states: Vec<StateIn> },
-    Bare(Vec<StateIn>),
+const STATES_FORMAT: &str =
+    r#"expected {"states": [{"q": [...], "v": [...], "tau": [...]}]} or a bare array of states"#;
+
+fn json_kind(v: &serde_json::Value) -> &'static str {
+    use serde_json::Value;
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// Parses a states file; every error names the offending field (e.g. `states[2].tau[5]`).
+/// (Hand-rolled rather than `serde(untagged)`, whose errors name no field.)
+fn parse_states(file: &str, text: &str) -> Result<Vec<StateIn>> {
+    use serde_json::Value;
+    let value: Value = serde_json::from_str(text).map_err(|e| {
+        anyhow::anyhow!("{file}: not valid JSON ({e}); {STATES_FORMAT} (NaN and Infinity are not valid JSON)")
+    })?;
+    let list = match value {
+        Value::Array(a) => a,
+        Value::Object(mut o) => {
+            if let Some(k) = o.keys().find(|k| *k != "states") {
+                anyhow::bail!("{file}: unknown top-level field `{k}`; {STATES_FORMAT}");
+            }
+            match o.remove("states") {
+                Some(Value::Array(a)) => a,
+                Some(other) => anyhow::bail!("{file}: states must be an array, found {}", json_kind(&other)),
+                None => anyhow::bail!("{file}: missing field `states`; {STATES_FORMAT}"),
+            }
+        }
+        other => anyhow::bail!("{file}: found {} at the top level; {STATES_FORMAT}", json_kind(&other)),
+    };
+    let mut states = Vec::with_capacity(list.len());
+    for (k, s) in list.into_iter().enumerate() {
+        let Value::Object(fields) = s else {
+            anyhow::bail!("{file}: states[{k}] must be an object, found {}; {STATES_FORMAT}", json_kind(&s));
+        };
+        let (mut q, mut v, mut tau) = (None, None, None);
+        for (name, val) in fields {
+            let slot = match name.as_str() {
+                "q" => &mut q,
+                "v" => &mut v,
+                "tau" => &mut tau,
+                _ => anyhow::bail!("{file}: states[{k}].{name}: unknown field (expected `q`, `v` or `tau`)"),
+            };
+            let Value::Array(items) = val else {
+                anyhow::bail!("{file}: states[{k}].{name} must be an array of numbers, found {}", json_kind(&val));
+            };
+            let nums = items
+                .iter()
+                .enumerate()
+                .map(|(i, x)| match x {
+                    Value::Null => Ok(None),
+                    Value::Number(n) => Ok(n.as_f64()),
+                    other => Err(anyhow::anyhow!(
+                        "{file}: states[{k}].{name}[{i}] must be a number, found {}",
+                        json_kind(other)
+                    )),
+                })
+                .collect::<Result<Vec<_>>>()?;
+            *slot = Some(nums);
+        }
+        let missing = |n: &str| anyhow::anyhow!("{file}: states[{k}].{n}: missing field");
+        states.push(StateIn { q: q.ok_or_else(|| missing("q"))?, v: v.ok_or_else(|| missing("v"))?, tau });
+    }
+    Ok(states)
 }
 
 #[derive(Serialize)]
@@ -148,6 +212,19 @@ fn to_values(field: &str, vals: &[Option<f64>]) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// Adds the joint and body of a failing mass-matrix pivot to the error (`to_tree` maps the
+/// pivot's index to a tree DOF); other errors pass through.
+fn name_pivot(model: &Model, err: detumble::Error, to_tree: impl Fn(usize) -> usize) -> anyhow::Error {
+    if let detumble::Error::NotPositiveDefinite { index, .. } = err {
+        let body = &model.bodies()[model.dof_body()[to_tree(index)]];
+        return anyhow::Error::new(err).context(format!(
+            "joint '{}' (body '{}'): the bodies it moves have no inertia along it (a massless link?)",
+            body.joint_name, body.name
+        ));
+    }
+    err.into()
+}
+
 fn rows(m: &detumble::nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
@@ -160,15 +237,7 @@ fn v3(v: &detumble::math::Vec3) -> [f64; 3] {
 pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
     let model = load_urdf(&args.urdf, args.base.into()).with_context(|| format!("loading {}", args.urdf.display()))?;
     let text = std::fs::read_to_string(&args.states).with_context(|| format!("reading {}", args.states.display()))?;
-    let parsed: StatesFile = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: not a valid states file ({e}); expected {{\"states\": [{{\"q\": [...], \"v\": [...], \"tau\": [...]}}]}} (NaN and Infinity are not valid JSON)",
-            args.states.display()
-        )
-    })?;
-    let states = match parsed {
-        StatesFile::Wrapped { states } | StatesFile::Bare(states) => states,
-    };
+    let states = parse_states(&args.states.display().to_string(), &text)?;
     let (nq, nv) = (model.nq(), model.nv());
     let mut data = Data::new(&model);
     let mut out = Vec::with_capacity(states.len());
@@ -185,6 +254,7 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
         check_vector(&field("tau"), &tau, nv)?;
         debug_assert_eq!(q.len(), nq);
         let ddq_crba = forward_dynamics_crba(&model, &mut data, &q, &v, &tau, None)
+            .map_err(|e| name_pivot(&model, e, |k| k))
             .with_context(|| field("q"))?
             .as_slice()
             .to_vec();
@@ -203,7 +273,11 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
             red.reduce_q(&q, &mut q_r);
             let v_r: Vec<f64> = red.reduced_v_to_tree().iter().map(|&t| v[t]).collect();
             let tau_r: Vec<f64> = red.reduced_v_to_tree().iter().map(|&t| tau[t]).collect();
-            let ddq = reduced_forward_dynamics(&model, &mut data, &q_r, &v_r, &tau_r, None)?.as_slice().to_vec();
+            let ddq = reduced_forward_dynamics(&model, &mut data, &q_r, &v_r, &tau_r, None)
+                .map_err(|e| name_pivot(&model, e, |k| red.reduced_v_to_tree()[k]))
+                .with_context(|| field("q"))?
+                .as_slice()
+                .to_vec();
             Some(Reduced {
                 nq: red.nq(),
                 nv: red.nv(),
@@ -238,7 +312,7 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
     let json = serde_json::to_string(&output)?;
     match args.out {
         Some(p) => std::fs::write(&p, json).with_context(|| format!("writing {}", p.display()))?,
-        None => println!("{json}"),
+        None => write_stdout(&json)?,
     }
     Ok(())
 }
@@ -248,8 +322,7 @@ pub fn run_model(args: ModelArgs) -> Result<()> {
     let model: Model =
         load_urdf(&args.urdf, args.base.into()).with_context(|| format!("loading {}", args.urdf.display()))?;
     if args.export {
-        print!("{}", to_urdf(&model)?);
-        return Ok(());
+        return write_stdout(&to_urdf(&model)?);
     }
     println!(
         "model '{}': {} bodies, nq = {}, nv = {}, mass = {} kg",
@@ -294,6 +367,20 @@ pub fn run_random_tree(args: RandomTreeArgs) -> Result<()> {
         fixed: !args.no_fixed,
     };
     let model = random_tree(args.seed, opts);
-    print!("{}", to_urdf(&model)?);
-    Ok(())
+    write_stdout(&to_urdf(&model)?)
+}
+
+/// Writes `text` (plus a newline if missing) to standard output; a closed pipe (`| head`) is
+/// not an error.
+pub fn write_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let r = out
+        .write_all(text.as_bytes())
+        .and_then(|_| if text.ends_with('\n') { Ok(()) } else { out.write_all(b"\n") })
+        .and_then(|_| out.flush());
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
 }

@@ -70,6 +70,14 @@ pub enum Error {
         /// Its norm.
         norm: f64,
     },
+    /// A parameter is outside its admissible range.
+    #[error("{field}: {reason}")]
+    InvalidParameter {
+        /// The parameter, as a dotted path (e.g. `target.mass`, `effector.tip_radius`).
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A matrix that must be positive definite is not (singular mass matrix).
     #[error("{what} is not positive definite (pivot {index} = {pivot:e})")]
     NotPositiveDefinite {

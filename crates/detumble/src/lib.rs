@@ -11,11 +11,15 @@
 //! Modules are declared in pipeline order; a module only uses modules above it.
 //! Conventions (frames, ordering, units) are in `docs/conventions.md`.
 
-pub mod configuration;
-pub mod dynamics;
 pub mod error;
 pub mod math;
 pub mod model;
+pub mod configuration;
+pub mod dynamics;
+pub mod integrator;
+pub mod target;
+pub mod robot;
+pub mod envelope;
 
 pub use error::{Error, Result};
 pub use model::{Model, ModelBuilder};

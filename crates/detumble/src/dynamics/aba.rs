@@ -23,7 +23,7 @@ pub fn aba<'d>(
     let bodies = model.bodies();
     // pass 1: kinematics, velocity-product accelerations, bias forces
     for (i, body) in bodies.iter().enumerate() {
-        let x = body.placement.compose(&body.joint.transform(&q[model.q_range(i)]));
+        let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         let vj = body.joint.motion(&v[model.v_range(i)]);
         let (wfb, v_par) = match body.parent {

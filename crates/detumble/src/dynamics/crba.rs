@@ -8,7 +8,7 @@ use nalgebra::DMatrix;
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     debug_assert_eq!(q.len(), model.nq());
     for (i, body) in model.bodies().iter().enumerate() {
-        let x = body.placement.compose(&body.joint.transform(&q[model.q_range(i)]));
+        let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         data.world_from_body[i] = match body.parent {
             Some(p) => data.world_from_body[p].compose(&x),
@@ -19,43 +19,40 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
     &data.mass_matrix
 }
 
-/// CRBA on placements already in `data.parent_from_body`.
+/// CRBA on placements already in `data.world_from_body`.
+///
+/// World-frame variant (Pinocchio's `crba` WORLD): composite inertias and motion subspaces are
+/// expressed in world coordinates, so `M_ij = S_j . (Ic_i S_i)` needs no transform while walking
+/// up the ancestors, only a 6-term dot product along the expanded parent array.
 pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
     let bodies = model.bodies();
     for (i, body) in bodies.iter().enumerate() {
-        data.ic[i] = body.inertia;
-    }
-    let m = &mut data.mass_matrix;
-    for i in (0..model.nb()).rev() {
-        let body = &bodies[i];
+        let x = &data.world_from_body[i];
+        data.ic[i] = body.inertia.transformed(x);
         let vi = model.v_index(i);
-        let ic = data.ic[i];
         for k in 0..body.joint.nv() {
-            // F = Ic_i S_ik, in body i's frame
-            let mut f = ic.mul_motion(&body.joint.subspace_column(k));
-            let row = vi + k;
-            for l in 0..=k {
-                let val = body.joint.subspace_column(l).dot(&f);
-                m[(row, vi + l)] = val;
-                m[(vi + l, row)] = val;
-            }
-            // walk up the ancestors: F expressed in each ancestor's frame
-            let mut j = i;
-            while let Some(p) = bodies[j].parent {
-                f = data.parent_from_body[j].act_force(&f);
-                j = p;
-                let vj = model.v_index(j);
-                for l in 0..bodies[j].joint.nv() {
-                    let val = bodies[j].joint.subspace_column(l).dot(&f);
-                    m[(row, vj + l)] = val;
-                    m[(vj + l, row)] = val;
-                }
+            data.s_world[vi + k] = x.act_motion(&body.joint.subspace_column(k));
+        }
+    }
+    let tree = model.dof_tree();
+    let n = model.nv();
+    let m = data.mass_matrix.as_mut_slice();
+    for i in (0..model.nb()).rev() {
+        let ic = data.ic[i];
+        for row in model.v_range(i) {
+            // F = Ic_i S_row, then M(row, j) = S_j . F for row and its ancestor DOFs j
+            let f = ic.mul_motion(&data.s_world[row]);
+            m[row + row * n] = data.s_world[row].dot(&f);
+            for &j in tree.ancestors(row) {
+                let val = data.s_world[j].dot(&f);
+                m[row + j * n] = val;
+                m[j + row * n] = val;
             }
         }
-        // accumulate the composite inertia into the parent
-        if let Some(p) = body.parent {
-            let t = ic.transformed(&data.parent_from_body[i]);
-            data.ic[p] += t;
+        // accumulate the composite inertia into the parent (both in world coordinates)
+        if let Some(p) = bodies[i].parent {
+            let c = data.ic[i];
+            data.ic[p] += c;
         }
     }
 }

@@ -21,8 +21,11 @@ pub struct Data {
     pub f: Vec<Force>,
     /// Joint torques from RNEA [N m or N], length `nv`.
     pub tau: DVector<f64>,
-    /// Composite rigid-body inertia of each subtree, body frame; computed by CRBA.
+    /// Composite rigid-body inertia of each subtree, world coordinates; computed by CRBA.
     pub ic: Vec<SpatialInertia>,
+    /// Motion-subspace column of each DOF in world coordinates (about the world origin);
+    /// computed by CRBA.
+    pub s_world: Vec<Motion>,
     /// Joint-space mass matrix `M(q)`, full symmetric, `nv x nv`; computed by CRBA.
     pub mass_matrix: DMatrix<f64>,
     /// Bias forces `h(q, v) = C(q, v) v + g(q) - J^T f_ext`, length `nv`; computed by
@@ -70,6 +73,7 @@ impl Data {
             f: vec![Force::ZERO; nb],
             tau: DVector::zeros(nv),
             ic: vec![SpatialInertia::ZERO; nb],
+            s_world: vec![Motion::ZERO; nv],
             mass_matrix: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
             chol: DMatrix::zeros(nv, nv),

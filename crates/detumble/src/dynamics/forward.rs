@@ -28,10 +28,10 @@ pub fn forward_dynamics_crba<'d>(
     // M(q) on the placements that RNEA just computed
     crba_from_placements(model, data);
     data.chol.copy_from(&data.mass_matrix);
-    ltdl_in_place(&mut data.chol, model.dof_parent())?;
-    for k in 0..model.nv() {
-        data.ddq[k] = tau[k] - data.bias[k];
+    ltdl_in_place(&mut data.chol, model.dof_tree())?;
+    for (k, x) in data.ddq.iter_mut().enumerate() {
+        *x = tau[k] - data.bias[k];
     }
-    ltdl_solve_in_place(&data.chol, model.dof_parent(), data.ddq.as_mut_slice());
+    ltdl_solve_in_place(&data.chol, model.dof_tree(), data.ddq.as_mut_slice());
     Ok(&data.ddq)
 }

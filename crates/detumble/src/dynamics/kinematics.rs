@@ -13,8 +13,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&
     for (i, body) in model.bodies().iter().enumerate() {
         let qi = &q[model.q_range(i)];
         // placement: parent_from_body = placement * X_J(q)
-        let xj = body.joint.transform(qi);
-        let x = body.placement.compose(&xj);
+        let x = model.parent_from_body(i, qi);
         data.parent_from_body[i] = x;
         data.world_from_body[i] = match body.parent {
             Some(p) => data.world_from_body[p].compose(&x),

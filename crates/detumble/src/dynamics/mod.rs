@@ -12,16 +12,16 @@
 //! External forces `f_ext` are given per body as spatial forces **in world coordinates, about
 //! the world origin** (so a force `F` at world point `p` is `Force { ang: p x F, lin: F }`).
 
-pub mod aba;
-pub mod cholesky;
-pub mod crba;
 pub mod data;
-pub mod forward;
-pub mod jacobian;
 pub mod kinematics;
+pub mod rnea;
+pub mod crba;
+pub mod cholesky;
+pub mod forward;
+pub mod aba;
+pub mod jacobian;
 pub mod momentum;
 pub mod reduced;
-pub mod rnea;
 
 pub use aba::aba;
 pub use crba::crba;

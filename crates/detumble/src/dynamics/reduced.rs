@@ -44,12 +44,12 @@ pub fn reduced_forward_dynamics<'d>(
     f_ext: Option<&[Force]>,
 ) -> Result<&'d nalgebra::DVector<f64>> {
     reduced_dynamics(model, data, q_r, v_r, f_ext);
-    let lambda = model.reduction().dof_parent();
+    let tree = model.reduction().dof_tree();
     data.chol_r.copy_from(&data.mass_matrix_r);
-    ltdl_in_place(&mut data.chol_r, lambda)?;
+    ltdl_in_place(&mut data.chol_r, tree)?;
     for k in 0..tau_r.len() {
         data.ddq_r[k] = tau_r[k] - data.bias_r[k];
     }
-    ltdl_solve_in_place(&data.chol_r, lambda, data.ddq_r.as_mut_slice());
+    ltdl_solve_in_place(&data.chol_r, tree, data.ddq_r.as_mut_slice());
     Ok(&data.ddq_r)
 }

@@ -23,7 +23,7 @@ pub fn rnea<'d>(
     // forward pass: kinematics and body forces f_i = I a_i + v_i x* I v_i - f_ext_i
     for (i, body) in model.bodies().iter().enumerate() {
         let vr = model.v_range(i);
-        let x = body.placement.compose(&body.joint.transform(&q[model.q_range(i)]));
+        let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         let vj = body.joint.motion(&v[vr.clone()]);
         let aj = body.joint.motion(&a[vr]);

@@ -70,9 +70,14 @@ impl SpatialInertia {
         let p = &a_from_f.trans;
         let hr = r * self.h;
         let irot = r * self.i_o * r.transpose();
-        let px = skew(p);
-        let hx = skew(&hr);
-        let i_o = irot - (hx * px + px * hx) - px * px * self.mass;
+        // [h x][p x] + [p x][h x] = p h^T + h p^T - 2 (h.p) 1 and [p x]^2 = p p^T - |p|^2 1
+        let hp = hr.dot(p);
+        let cross_terms = p * hr.transpose() + hr * p.transpose() + p * p.transpose() * self.mass;
+        let mut i_o = irot - cross_terms;
+        let diag = 2.0 * hp + self.mass * p.norm_squared();
+        i_o[(0, 0)] += diag;
+        i_o[(1, 1)] += diag;
+        i_o[(2, 2)] += diag;
         SpatialInertia { mass: self.mass, h: hr + p * self.mass, i_o }
     }
 

@@ -4,10 +4,10 @@
 //! unavoidable the order is `[ang; lin]` (Featherstone). Transforms follow Pinocchio's SE(3)
 //! semantics: `a_from_b` maps coordinates expressed in frame `b` to frame `a`.
 
-pub mod inertia;
 pub mod so3;
 pub mod spatial;
 pub mod transform;
+pub mod inertia;
 
 pub use inertia::SpatialInertia;
 pub use spatial::{Force, Motion};

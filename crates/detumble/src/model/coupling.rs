@@ -104,7 +104,7 @@ pub struct Reduction {
     red_v_to_tree: Vec<usize>,
     /// followers driven by each reduced velocity index
     driven_by: Vec<Vec<usize>>,
-    red_dof_parent: Vec<Option<usize>>,
+    red_dof_tree: super::DofTree,
 }
 
 impl Reduction {
@@ -117,7 +117,7 @@ impl Reduction {
             red_q_to_tree: (0..nq).collect(),
             red_v_to_tree: (0..nv).collect(),
             driven_by: vec![Vec::new(); nv],
-            red_dof_parent: Vec::new(),
+            red_dof_tree: super::DofTree::default(),
         }
     }
 
@@ -181,7 +181,7 @@ impl Reduction {
         // branch-induced sparsity survives the reduction when each driver is an ancestor of its
         // followers; otherwise the reduced mass matrix is factorized densely
         let sparse = resolved.iter().all(|&(f, d, _)| model.is_ancestor(d, f));
-        let red_dof_parent = (0..red_v_to_tree.len())
+        let red_dof_parent: Vec<Option<usize>> = (0..red_v_to_tree.len())
             .map(|r| {
                 if !sparse {
                     return r.checked_sub(1);
@@ -204,14 +204,19 @@ impl Reduction {
             red_q_to_tree,
             red_v_to_tree,
             driven_by,
-            red_dof_parent,
+            red_dof_tree: super::DofTree::new(red_dof_parent),
         })
     }
 
     /// Parent array of the reduced DOFs for the sparse factorization of `M_r` (a chain when
     /// the sparsity pattern is not preserved).
     pub fn dof_parent(&self) -> &[Option<usize>] {
-        &self.red_dof_parent
+        self.red_dof_tree.parents()
+    }
+
+    /// The reduced DOF tree with ancestor lists.
+    pub fn dof_tree(&self) -> &super::DofTree {
+        &self.red_dof_tree
     }
 
     /// The declarations this reduction was built from.

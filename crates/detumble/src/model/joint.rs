@@ -1,7 +1,7 @@
 //! Joint models: transform, motion subspace and configuration maps (`jcalc` in RBDA §4.4).
 
 use crate::math::so3::{axis_angle, quat_exp, quat_log, quat_mul, quat_to_matrix, se3_v, se3_v_inv};
-use crate::math::{Force, Motion, Transform, Vec3};
+use crate::math::{Force, Mat3, Motion, Transform, Vec3};
 
 /// A joint between a body and its parent. The body frame is the joint's child frame; the
 /// joint's parent frame is fixed to the parent body at the body's `placement`.
@@ -68,7 +68,7 @@ impl Joint {
     #[inline]
     pub fn transform(&self, q: &[f64]) -> Transform {
         match self {
-            Joint::Revolute { axis } => Transform::from_rotation(axis_angle(axis, q[0])),
+            Joint::Revolute { axis } => Transform::from_rotation(revolute_rotation(axis, q[0])),
             Joint::Prismatic { axis } => Transform::from_translation(axis * q[0]),
             Joint::Spherical => Transform::from_rotation(quat_to_matrix(q)),
             Joint::Fixed => Transform::IDENTITY,
@@ -201,6 +201,21 @@ impl Joint {
             Joint::Free => normalize_slice(&mut q[3..7]),
             _ => {}
         }
+    }
+}
+
+/// Rotation of a revolute joint: exact closed forms for the coordinate axes, Rodrigues otherwise.
+#[inline]
+pub fn revolute_rotation(axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    if axis.z == 1.0 {
+        Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+    } else if axis.y == 1.0 {
+        Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+    } else if axis.x == 1.0 {
+        Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+    } else {
+        axis_angle(axis, angle)
     }
 }
 

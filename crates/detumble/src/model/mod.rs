@@ -5,8 +5,8 @@
 //! one-to-one to joints: body `i` hangs on joint `i` from its parent, or from the world when it
 //! has none.
 
-pub mod coupling;
 pub mod joint;
+pub mod coupling;
 pub mod random;
 pub mod urdf;
 
@@ -34,6 +34,55 @@ pub struct Body {
     pub inertia: SpatialInertia,
 }
 
+/// The expanded parent array over degrees of freedom (RBDA §6.5) with every DOF's ancestor
+/// list precomputed, for the sparse factorization and the CRBA's ancestor walks.
+#[derive(Clone, Debug, Default)]
+pub struct DofTree {
+    parent: Vec<Option<usize>>,
+    ancestors: Vec<usize>,
+    start: Vec<usize>,
+}
+
+impl DofTree {
+    /// Builds from a parent array (`parent[k] < k`).
+    pub fn new(parent: Vec<Option<usize>>) -> Self {
+        let mut ancestors = Vec::new();
+        let mut start = Vec::with_capacity(parent.len() + 1);
+        for k in 0..parent.len() {
+            start.push(ancestors.len());
+            let mut p = parent[k];
+            while let Some(i) = p {
+                debug_assert!(i < k, "parents precede children");
+                ancestors.push(i);
+                p = parent[i];
+            }
+        }
+        start.push(ancestors.len());
+        DofTree { parent, ancestors, start }
+    }
+    /// Number of DOFs.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.parent.len()
+    }
+    /// Whether there are no DOFs.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.parent.is_empty()
+    }
+    /// Parent DOF of each DOF.
+    #[inline]
+    pub fn parents(&self) -> &[Option<usize>] {
+        &self.parent
+    }
+    /// Ancestors of DOF `k`, nearest first (the ancestors of `ancestors(k)[t]` are
+    /// `ancestors(k)[t + 1..]`).
+    #[inline]
+    pub fn ancestors(&self, k: usize) -> &[usize] {
+        &self.ancestors[self.start[k]..self.start[k + 1]]
+    }
+}
+
 /// Immutable description of a multibody tree, validated at construction.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -44,8 +93,9 @@ pub struct Model {
     v_idx: Vec<usize>,
     nq: usize,
     nv: usize,
-    dof_parent: Vec<Option<usize>>,
+    dof_tree: DofTree,
     dof_body: Vec<usize>,
+    placement_translation_only: Vec<bool>,
     subtree_end: Vec<usize>,
     couplings: coupling::Reduction,
 }
@@ -103,7 +153,12 @@ impl Model {
     /// Parent degree of freedom of each DOF (the expanded parent array of RBDA §6.5).
     #[inline]
     pub fn dof_parent(&self) -> &[Option<usize>] {
-        &self.dof_parent
+        self.dof_tree.parents()
+    }
+    /// The expanded parent array with ancestor lists.
+    #[inline]
+    pub fn dof_tree(&self) -> &DofTree {
+        &self.dof_tree
     }
     /// Body owning each DOF.
     #[inline]
@@ -115,6 +170,25 @@ impl Model {
     pub fn subtree_end(&self, i: usize) -> usize {
         self.subtree_end[i]
     }
+    /// `parent_from_body = placement * X_J(q_joint)` of body `i` for its joint coordinates
+    /// `q_joint` (fast paths for translation-only placements and axis-aligned revolutes).
+    #[inline]
+    pub fn parent_from_body(&self, i: usize, q_joint: &[f64]) -> Transform {
+        let body = &self.bodies[i];
+        if self.placement_translation_only[i] {
+            match body.joint {
+                Joint::Revolute { axis } => {
+                    return Transform::new(joint::revolute_rotation(&axis, q_joint[0]), body.placement.trans);
+                }
+                Joint::Prismatic { axis } => {
+                    return Transform::from_translation(body.placement.trans + axis * q_joint[0]);
+                }
+                _ => {}
+            }
+        }
+        body.placement.compose(&body.joint.transform(q_joint))
+    }
+
     /// Index of the body called `name`.
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
@@ -336,13 +410,13 @@ impl ModelBuilder {
                 });
             }
             match b.joint {
-                Joint::Revolute { axis } | Joint::Prismatic { axis } => {
-                    if !axis.iter().all(|x| x.is_finite()) || (axis.norm() - 1.0).abs() > 1e-9 {
-                        return Err(Error::InvalidJoint {
-                            joint: b.joint_name.clone(),
-                            reason: format!("axis {:?} is not a unit vector", axis.as_slice()),
-                        });
-                    }
+                Joint::Revolute { axis } | Joint::Prismatic { axis }
+                    if !axis.iter().all(|x| x.is_finite()) || (axis.norm() - 1.0).abs() > 1e-9 =>
+                {
+                    return Err(Error::InvalidJoint {
+                        joint: b.joint_name.clone(),
+                        reason: format!("axis {:?} is not a unit vector", axis.as_slice()),
+                    });
                 }
                 Joint::Free if b.parent.is_some() => {
                     return Err(Error::InvalidJoint {
@@ -386,6 +460,8 @@ impl ModelBuilder {
                 subtree_end[p] = subtree_end[p].max(subtree_end[i]);
             }
         }
+        let placement_translation_only =
+            bodies.iter().map(|b| b.placement.rot == crate::math::Mat3::identity()).collect();
         let mut model = Model {
             name: self.name,
             bodies,
@@ -394,8 +470,9 @@ impl ModelBuilder {
             v_idx,
             nq,
             nv,
-            dof_parent,
+            dof_tree: DofTree::new(dof_parent),
             dof_body,
+            placement_translation_only,
             subtree_end,
             couplings: coupling::Reduction::identity(0, 0),
         };

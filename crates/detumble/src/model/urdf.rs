@@ -265,7 +265,28 @@ pub fn parse_urdf(text: &str, root_kind: RootJoint) -> Result<Model> {
     let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_joint_of[l].is_none()).collect();
     let root = match roots.as_slice() {
         [r] => *r,
-        [] => return Err(urdf_err("<robot>", "every link has a parent joint: the joints form a cycle")),
+        [] => {
+            // walk up the parents from the first link until a link repeats: that is a cycle
+            let mut seen = vec![false; links.len()];
+            let mut l = 0;
+            while !seen[l] {
+                seen[l] = true;
+                l = joints[parent_joint_of[l].expect("every link has a parent")].parent;
+            }
+            let (start, mut cycle) = (l, Vec::new());
+            loop {
+                let j = &joints[parent_joint_of[l].expect("every link has a parent")];
+                cycle.push(format!("'{}'", j.name));
+                l = j.parent;
+                if l == start {
+                    break;
+                }
+            }
+            return Err(urdf_err(
+                "<robot>",
+                format!("every link has a parent joint: the joints {} form a cycle (no root link)", cycle.join(", ")),
+            ));
+        }
         many => {
             let names: Vec<&str> = many.iter().map(|&l| links[l].0.as_str()).collect();
             return Err(urdf_err(
