@@ -3,6 +3,8 @@
 //! Exit codes: 0 success, 2 error (bad input or failure), following ripgrep's convention.
 
 mod dynamics_cmd;
+mod paper_cmd;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +26,14 @@ enum Command {
     Model(dynamics_cmd::ModelArgs),
     /// Write a seeded random tree as URDF (for cross-checks and benchmarks).
     RandomTree(dynamics_cmd::RandomTreeArgs),
+    /// Motion envelope of the tumbling target: coning, face tilt, jump heights (paper Fig. 2).
+    Envelope(paper_cmd::EnvelopeArgs),
+    /// Deformation range of the effector (paper Table 1) and any x_c asked for.
+    Effector(paper_cmd::EffectorArgs),
+    /// Retreat the tips by deformation or by the arm joints (paper Table 3).
+    Adjust(paper_cmd::AdjustArgs),
+    /// Summarize the paper's dual-arm robot and optionally export it as URDF.
+    Robot(paper_cmd::RobotArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +42,10 @@ fn main() -> ExitCode {
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
         Command::Model(a) => dynamics_cmd::run_model(a),
         Command::RandomTree(a) => dynamics_cmd::run_random_tree(a),
+        Command::Envelope(a) => paper_cmd::run_envelope(a),
+        Command::Effector(a) => paper_cmd::run_effector(a),
+        Command::Adjust(a) => paper_cmd::run_adjust(a),
+        Command::Robot(a) => paper_cmd::run_robot(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

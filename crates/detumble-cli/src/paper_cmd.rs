@@ -1,0 +1,341 @@
+//! The paper's kinematic studies: `detumble envelope`, `detumble effector`, `detumble adjust`
+//! and `detumble robot` (Sec. 2.1-2.4, Tables 1 and 3, Fig. 2).
+
+use crate::dynamics_cmd::write_stdout;
+use crate::plot::{save, Chart, Series, Style};
+use anyhow::{Context, Result};
+use clap::Args;
+use detumble::envelope::analyze;
+use detumble::robot::adjust::{table3, TABLE3_DQ_DEG, TABLE3_Q0_DEG};
+use detumble::robot::{EffectorGeometry, RobotParams};
+use detumble::target::TargetParams;
+use serde::de::DeserializeOwned;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Reads a TOML file holding either the table `key` (as in a scenario file) or its fields at
+/// the top level. Errors name the file, line and field.
+pub fn load_table<T: DeserializeOwned + Default>(path: Option<&Path>, key: &str) -> Result<T> {
+    let Some(path) = path else { return Ok(T::default()) };
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if table.contains_key(key) {
+        let sub = table.get(key).cloned().unwrap_or(toml::Value::Table(Default::default()));
+        let others: Vec<&String> = table.keys().filter(|k| k.as_str() != key).collect();
+        if !others.is_empty() {
+            anyhow::bail!("{}: unexpected top-level key(s) {:?} beside [{key}]", path.display(), others);
+        }
+        let s = toml::to_string(&sub)?;
+        toml::from_str::<T>(&s).map_err(|e| anyhow::anyhow!("{}: [{key}] {e}", path.display()))
+    } else {
+        toml::from_str::<T>(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    }
+}
+
+/// Arguments of `detumble envelope`.
+#[derive(Args, Debug)]
+pub struct EnvelopeArgs {
+    /// Target parameters (TOML: a `[target]` table or its fields); paper defaults when omitted.
+    target: Option<PathBuf>,
+    /// Output folder for the figures and CSV files.
+    #[arg(long, default_value = "out/envelope")]
+    out: PathBuf,
+    /// Sampling interval [s].
+    #[arg(long, default_value_t = 0.01)]
+    dt: f64,
+}
+
+/// Runs `detumble envelope`.
+pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
+    let params: TargetParams = load_table(args.target.as_deref(), "target")?;
+    let target = params.build()?;
+    anyhow::ensure!(
+        args.dt.is_finite() && args.dt > 0.0 && args.dt <= 1.0,
+        "--dt must be in (0, 1] s, got {}",
+        args.dt
+    );
+    let r = analyze(&target, args.dt);
+    let deg = f64::to_degrees;
+    let axis = ["x", "y", "z"];
+    let mut s = String::new();
+    let _ = writeln!(s, "Target motion envelope (paper Sec. 2.1, Fig. 2)");
+    let _ = writeln!(
+        s,
+        "  omega0 (body) [deg/s]       : [{:.3}, {:.3}, {:.3}], |omega| = {:.4} deg/s",
+        deg(r.omega0.x),
+        deg(r.omega0.y),
+        deg(r.omega0.z),
+        deg(r.omega0.norm())
+    );
+    let _ = writeln!(
+        s,
+        "  contact face                : body {}{} face; jumps measured along world {}",
+        if r.face_axis.1 > 0.0 { "+" } else { "-" },
+        axis[r.face_axis.0],
+        axis[r.spin_axis]
+    );
+    let _ = writeln!(
+        s,
+        "  nutation ratio              : {:.2} % per component, {:.2} % total (paper: <= 5 %)",
+        100.0 * r.nutation_ratio_component,
+        100.0 * r.nutation_ratio_total
+    );
+    let _ = writeln!(
+        s,
+        "  cone half-angle [deg]       : {:.4} (range {:.4} .. {:.4})",
+        deg(r.cone_half_angle),
+        deg(r.cone_half_angle_range.0),
+        deg(r.cone_half_angle_range.1)
+    );
+    let _ = writeln!(s, "  max face tilt [deg]         : {:.3} (paper: 'within 10 deg')", deg(r.max_tilt));
+    let _ = writeln!(s, "  coning period [s]           : {:.3}", r.coning_period);
+    let _ = writeln!(s, "  jump at face centre [cm]    : {:.2}", 100.0 * r.jump_center);
+    let _ = writeln!(
+        s,
+        "  jump at face corners [cm]   : {}",
+        r.jump_corners.map(|j| format!("{:.2}", 100.0 * j)).join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "  jump / radius slope [-]     : {:.4} (2 cm at rho = {:.3} m, 8 cm at rho = {:.3} m; paper: 2 to 8 cm)",
+        r.jump_slope,
+        0.02 / r.jump_slope,
+        0.08 / r.jump_slope
+    );
+    let _ = writeln!(
+        s,
+        "  envelope extents [m]        : X [{:.3}, {:.3}]  Y [{:.3}, {:.3}]  Z [{:.3}, {:.3}] (half-size {:.3})",
+        r.extents[0][0],
+        r.extents[0][1],
+        r.extents[1][0],
+        r.extents[1][1],
+        r.extents[2][0],
+        r.extents[2][1],
+        target.half_size.max()
+    );
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    // figures: envelope projected on X-Y, tilt against time, jump against radius
+    let origin = detumble::math::Vec3::new(target.q0[0], target.q0[1], target.q0[2]);
+    let window: Vec<_> =
+        r.samples.iter().filter(|x| x.t <= r.coning_period + 1e-9 || !r.coning_period.is_finite()).collect();
+    let corners = target.corners();
+    let mut series: Vec<Series> = Vec::new();
+    let mut all = Vec::new();
+    for c in &corners {
+        for smp in &window {
+            let p = smp.pose.act_point(c) - origin;
+            all.push((p.x, p.y));
+        }
+    }
+    series.push(Series { label: "corners over one period".into(), points: all, style: Style::Points });
+    let h = target.half_size;
+    series.push(Series {
+        label: "target at t = 0".into(),
+        points: vec![(-h.x, -h.y), (h.x, -h.y), (h.x, h.y), (-h.x, h.y), (-h.x, -h.y)],
+        style: Style::Line,
+    });
+    save(
+        &Chart {
+            title: "Motion envelope, projection on X-Y".into(),
+            x_label: "X - X0 [m]".into(),
+            y_label: "Y - Y0 [m]".into(),
+            series,
+            equal_aspect: true,
+        },
+        &args.out.join("envelope_xy"),
+    )?;
+    let n0 = |smp: &detumble::envelope::Sample| {
+        let mut a = detumble::math::Vec3::zeros();
+        a[r.face_axis.0] = r.face_axis.1;
+        smp.pose.rot * a
+    };
+    let first = n0(&r.samples[0]);
+    let tilt: Vec<(f64, f64)> = r.samples.iter().map(|smp| (smp.t, deg(n0(smp).angle(&first)))).collect();
+    save(
+        &Chart {
+            title: "Tilt of the contact face".into(),
+            x_label: "time [s]".into(),
+            y_label: "tilt [deg]".into(),
+            series: vec![Series { label: String::new(), points: tilt.clone(), style: Style::Line }],
+            equal_aspect: false,
+        },
+        &args.out.join("tilt"),
+    )?;
+    let jumps: Vec<(f64, f64)> = r.jumps.iter().map(|&(rho, j)| (rho, 100.0 * j)).collect();
+    let rmax = r.jumps.iter().map(|x| x.0).fold(0.0, f64::max);
+    save(
+        &Chart {
+            title: "Jump height of face points".into(),
+            x_label: "distance from face centre [m]".into(),
+            y_label: "peak-to-peak jump [cm]".into(),
+            series: vec![
+                Series { label: "face points".into(), points: jumps, style: Style::Points },
+                Series {
+                    label: format!("fit {:.4} rho", r.jump_slope),
+                    points: vec![(0.0, 0.0), (rmax, 100.0 * r.jump_slope * rmax)],
+                    style: Style::Line,
+                },
+            ],
+            equal_aspect: false,
+        },
+        &args.out.join("jump"),
+    )?;
+    let mut csv = String::from("t_s,tilt_deg\n");
+    tilt.iter().for_each(|(t, a)| {
+        let _ = writeln!(csv, "{t},{a}");
+    });
+    std::fs::write(args.out.join("tilt.csv"), csv)?;
+    let mut csv = String::from("rho_m,jump_m\n");
+    r.jumps.iter().for_each(|(a, b)| {
+        let _ = writeln!(csv, "{a},{b}");
+    });
+    std::fs::write(args.out.join("jump.csv"), csv)?;
+    let _ = writeln!(s, "wrote {}/{{envelope_xy,tilt,jump}}.{{png,svg}}, tilt.csv, jump.csv", args.out.display());
+    write_stdout(&s)
+}
+
+/// Arguments of `detumble effector`.
+#[derive(Args, Debug)]
+pub struct EffectorArgs {
+    /// Extra drive positions x_c [m] to tabulate.
+    #[arg(long = "xc")]
+    xc: Vec<f64>,
+    /// Robot parameters (TOML: a `[robot]` table or its fields) for the effector geometry.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+}
+
+/// Runs `detumble effector`.
+pub fn run_effector(args: EffectorArgs) -> Result<()> {
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let eff: EffectorGeometry = params.hand.geometry();
+    eff.validate().map_err(|(f, r)| anyhow::anyhow!("robot.hand.{f}: {r}"))?;
+    let mut s = String::new();
+    let _ = writeln!(s, "Deformation range of the end-effector (paper Table 1; closed state per erratum E3)");
+    let _ = writeln!(
+        s,
+        "{:<10} {:>9} {:>10} {:>9} {:>9} {:>10}   paper (x_c, theta, L_c, r_c)",
+        "state", "x_c [m]", "theta [°]", "L_c [m]", "r_c [m]", "dL_c/dx_c"
+    );
+    let row = |s: &mut String, name: &str, xc: f64, paper: &str| {
+        let _ = writeln!(
+            s,
+            "{:<10} {:>9.4} {:>10.3} {:>9.4} {:>9.4} {:>10.4}   {}",
+            name,
+            xc,
+            eff.theta(xc).to_degrees(),
+            eff.axial_reach(xc),
+            eff.tip_circle_radius(xc),
+            eff.reach_slope(xc),
+            paper
+        );
+    };
+    row(&mut s, "closed", eff.xc_max, "0.350, 30.000, 0.433, 0.250");
+    row(&mut s, "opened", eff.xc_min, "0.050, 75.964, 0.121, 0.485");
+    for &x in &args.xc {
+        eff.check_xc(x).map_err(|r| anyhow::anyhow!("--xc: {r}"))?;
+        row(&mut s, "asked", x, "");
+    }
+    let _ = writeln!(s, "The paper's closed x_c = 0.350 m gives theta = {:.3}°; its theta, L_c and r_c belong to x_c = 0.2*sqrt(3) = 0.3464 m.", eff.theta(0.35).to_degrees());
+    write_stdout(&s)
+}
+
+/// Arguments of `detumble adjust`.
+#[derive(Args, Debug)]
+pub struct AdjustArgs {
+    /// Robot parameters (TOML: a `[robot]` table or its fields); paper defaults when omitted.
+    robot: Option<PathBuf>,
+    /// Retreat of the tip-circle centre along the effector axis [m].
+    #[arg(long, default_value_t = 0.2)]
+    retreat: f64,
+}
+
+/// Runs `detumble adjust`.
+pub fn run_adjust(args: AdjustArgs) -> Result<()> {
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let robot = params.build()?;
+    let q0 = TABLE3_Q0_DEG.map(f64::to_radians);
+    let xc0 = robot.effector.xc_max;
+    let a = table3(&robot, q0, xc0, args.retreat)?;
+    let v = |x: &detumble::math::Vec3| format!("[{:.3} {:.3} {:.3}]", x.x, x.y, x.z);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Motion adjustment: retreat the tip-circle centre by {} m along the effector axis (paper Sec. 2.4, Table 3)",
+        args.retreat
+    );
+    let _ = writeln!(s, "{:<44} {:<40} {}", "item", "detumble", "paper");
+    let _ = writeln!(s, "{:<44} {:<40} {}", "initial tip-circle centre [m]", v(&a.center0), "[6 1.5 0]");
+    let _ = writeln!(s, "{:<44} {:<40} {}", "final centre, effector only [m]", v(&a.center_effector), "[6 1.7 0]");
+    let _ = writeln!(s, "{:<44} {:<40} {}", "final centre, arm joints only [m]", v(&a.center_arm), "[6 1.7 0]");
+    let _ = writeln!(
+        s,
+        "{:<44} {:<40} {}",
+        "initial joints [deg]",
+        format!("{:?}", TABLE3_Q0_DEG),
+        "[16.95 2.28 -37.15 -12.24 -5.07 8.18 -64.26]"
+    );
+    let _ = writeln!(
+        s,
+        "{:<44} {:<40} {}",
+        "initial x_c [m] (theta_p0 [deg])",
+        format!("{:.4} ({:.2})", a.xc0, a.theta0.to_degrees()),
+        "0.3464 (30.29; erratum E3b: 30.00)"
+    );
+    let _ = writeln!(
+        s,
+        "{:<44} {:<40} {}",
+        "effector only: delta x_c [m] (delta r_c [m])",
+        format!("{:.4} ({:.4})", a.xc1 - a.xc0, a.delta_rc),
+        "-0.241 (0.192)"
+    );
+    let dq: Vec<String> = a.delta_q.iter().map(|x| format!("{:.2}", x.to_degrees())).collect();
+    let _ =
+        writeln!(s, "{:<44} {:<40} {:?}", "arm only: delta joints [deg]", format!("[{}]", dq.join(" ")), TABLE3_DQ_DEG);
+    let maxdq = a.delta_q.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
+    let _ = writeln!(s, "{:<44} {:<40} {}", "arm only: largest joint change [deg]", format!("{maxdq:.2}"), "< 2");
+    let _ = writeln!(
+        s,
+        "{:<44} {:<40}",
+        "arm only: position error [m], hand rotation [deg]",
+        format!("{:.1e}, {:.3}", a.ik.position_error, a.ik.rotation_error.to_degrees())
+    );
+    let _ = writeln!(s, "The arm solution is the damped least-squares one nearest q0 (7 joints, position first, hand orientation held in the least-squares sense); the paper's distributes the motion differently but shows the same point: joint changes under 2° need far finer control than a {:.0} mm drive stroke.", 1000.0 * (a.xc1 - a.xc0).abs());
+    write_stdout(&s)
+}
+
+/// Arguments of `detumble robot`.
+#[derive(Args, Debug)]
+pub struct RobotArgs {
+    /// Robot parameters (TOML: a `[robot]` table or its fields); paper defaults when omitted.
+    robot: Option<PathBuf>,
+    /// Write the robot as URDF (with the detumble coupling extension) to this file.
+    #[arg(long)]
+    urdf: Option<PathBuf>,
+}
+
+/// Runs `detumble robot`.
+pub fn run_robot(args: RobotArgs) -> Result<()> {
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let robot = params.build()?;
+    let m = &robot.model;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "dual-arm robot: {} bodies, tree nq = {}, nv = {}; reduced nq = {}, nv = {} (paper: 22 DOF); mass {:.2} kg",
+        m.nb(),
+        m.nq(),
+        m.nv(),
+        m.reduction().nq(),
+        m.reduction().nv(),
+        m.total_mass()
+    );
+    for (k, arm) in robot.arms.iter().enumerate() {
+        let _ = writeln!(s, "  arm {}: reduced DOF indices {:?} (joints 1-7, x_c)", k + 1, arm.dofs);
+    }
+    if let Some(p) = &args.urdf {
+        std::fs::write(p, detumble::model::urdf::to_urdf(m)?).with_context(|| format!("writing {}", p.display()))?;
+        let _ = writeln!(s, "wrote {}", p.display());
+    }
+    write_stdout(&s)
+}
