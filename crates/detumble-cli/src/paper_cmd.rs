@@ -264,41 +264,37 @@ pub fn run_adjust(args: AdjustArgs) -> Result<()> {
         "Motion adjustment: retreat the tip-circle centre by {} m along the effector axis (paper Sec. 2.4, Table 3)",
         args.retreat
     );
-    let _ = writeln!(s, "{:<44} {:<40} {}", "item", "detumble", "paper");
-    let _ = writeln!(s, "{:<44} {:<40} {}", "initial tip-circle centre [m]", v(&a.center0), "[6 1.5 0]");
-    let _ = writeln!(s, "{:<44} {:<40} {}", "final centre, effector only [m]", v(&a.center_effector), "[6 1.7 0]");
-    let _ = writeln!(s, "{:<44} {:<40} {}", "final centre, arm joints only [m]", v(&a.center_arm), "[6 1.7 0]");
-    let _ = writeln!(
-        s,
-        "{:<44} {:<40} {}",
+    line3(&mut s, "item", "detumble", "paper");
+    line3(&mut s, "initial tip-circle centre [m]", v(&a.center0), "[6 1.5 0]");
+    line3(&mut s, "final centre, effector only [m]", v(&a.center_effector), "[6 1.7 0]");
+    line3(&mut s, "final centre, arm joints only [m]", v(&a.center_arm), "[6 1.7 0]");
+    line3(
+        &mut s,
         "initial joints [deg]",
         format!("{:?}", TABLE3_Q0_DEG),
-        "[16.95 2.28 -37.15 -12.24 -5.07 8.18 -64.26]"
+        "[16.95 2.28 -37.15 -12.24 -5.07 8.18 -64.26]",
     );
-    let _ = writeln!(
-        s,
-        "{:<44} {:<40} {}",
+    line3(
+        &mut s,
         "initial x_c [m] (theta_p0 [deg])",
         format!("{:.4} ({:.2})", a.xc0, a.theta0.to_degrees()),
-        "0.3464 (30.29; erratum E3b: 30.00)"
+        "0.3464 (30.29; erratum E3b: 30.00)",
     );
-    let _ = writeln!(
-        s,
-        "{:<44} {:<40} {}",
+    line3(
+        &mut s,
         "effector only: delta x_c [m] (delta r_c [m])",
         format!("{:.4} ({:.4})", a.xc1 - a.xc0, a.delta_rc),
-        "-0.241 (0.192)"
+        "-0.241 (0.192)",
     );
     let dq: Vec<String> = a.delta_q.iter().map(|x| format!("{:.2}", x.to_degrees())).collect();
-    let _ =
-        writeln!(s, "{:<44} {:<40} {:?}", "arm only: delta joints [deg]", format!("[{}]", dq.join(" ")), TABLE3_DQ_DEG);
+    line3(&mut s, "arm only: delta joints [deg]", format!("[{}]", dq.join(" ")), format!("{:?}", TABLE3_DQ_DEG));
     let maxdq = a.delta_q.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
-    let _ = writeln!(s, "{:<44} {:<40} {}", "arm only: largest joint change [deg]", format!("{maxdq:.2}"), "< 2");
-    let _ = writeln!(
-        s,
-        "{:<44} {:<40}",
+    line3(&mut s, "arm only: largest joint change [deg]", format!("{maxdq:.2}"), "< 2");
+    line3(
+        &mut s,
         "arm only: position error [m], hand rotation [deg]",
-        format!("{:.1e}, {:.3}", a.ik.position_error, a.ik.rotation_error.to_degrees())
+        format!("{:.1e}, {:.3}", a.ik.position_error, a.ik.rotation_error.to_degrees()),
+        "",
     );
     let _ = writeln!(s, "The arm solution is the damped least-squares one nearest q0 (7 joints, position first, hand orientation held in the least-squares sense); the paper's distributes the motion differently but shows the same point: joint changes under 2° need far finer control than a {:.0} mm drive stroke.", 1000.0 * (a.xc1 - a.xc0).abs());
     write_stdout(&s)
@@ -338,4 +334,8 @@ pub fn run_robot(args: RobotArgs) -> Result<()> {
         let _ = writeln!(s, "wrote {}", p.display());
     }
     write_stdout(&s)
+}
+
+fn line3(s: &mut String, item: &str, ours: impl AsRef<str>, paper: impl AsRef<str>) {
+    let _ = writeln!(s, "{:<48} {:<42} {}", item, ours.as_ref(), paper.as_ref());
 }
