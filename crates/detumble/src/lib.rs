@@ -19,6 +19,8 @@ pub mod dynamics;
 pub mod integrator;
 pub mod target;
 pub mod robot;
+pub mod contact;
+pub mod control;
 pub mod envelope;
 
 pub use error::{Error, Result};

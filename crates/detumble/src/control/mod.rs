@@ -1,0 +1,78 @@
+//! The control layer (paper Sec. 3, eqs. 8-30, Table 4), corrected: prescribed-performance
+//! boundaries and error transformation, the SMC baseline, PPASMC with adaptation, impedance
+//! force regulation with the exact map to the effector drive, and reference generation.
+//! Final equations and their derivation: `docs/control.md`.
+//!
+//! Controllers act per DOF on errors `e = x_r - x` and run at their own sample rate with a
+//! zero-order hold ([`JointController::update`] is called once per control period); their
+//! internal state (adaptive estimates) stays inside them and is public for logging.
+
+pub mod boundary;
+pub mod ppc;
+pub mod smc;
+pub mod ppasmc;
+pub mod impedance;
+pub mod jet;
+pub mod reference;
+
+pub use boundary::{Boundary, BoundaryFn};
+pub use ppasmc::{Ppasmc, PpasmcGains};
+pub use ppc::Funnel;
+pub use smc::{Smc, SmcGains};
+
+use serde::{Deserialize, Serialize};
+
+/// The switching function of the reaching law.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Switching {
+    /// `sgn(s)`, as printed in the paper (chatters under a sampled controller).
+    Sign,
+    /// `sat(s / layer)`: linear inside the boundary layer `|s| < layer`, `sgn` outside.
+    Saturation {
+        /// Boundary-layer half-width (unit of `s`).
+        layer: f64,
+    },
+}
+
+impl Switching {
+    /// `sw(s)`.
+    #[inline]
+    pub fn apply(&self, s: f64) -> f64 {
+        match *self {
+            Switching::Sign => {
+                if s > 0.0 {
+                    1.0
+                } else if s < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }
+            Switching::Saturation { layer } => (s / layer).clamp(-1.0, 1.0),
+        }
+    }
+
+    /// Checks the layer width.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        match *self {
+            Switching::Sign => Ok(()),
+            Switching::Saturation { layer } if layer.is_finite() && layer > 0.0 => Ok(()),
+            Switching::Saturation { layer } => Err(("layer", format!("must be positive, got {layer}"))),
+        }
+    }
+}
+
+/// A per-DOF tracking controller with a zero-order hold.
+pub trait JointController {
+    /// Short name (`smc`, `ppasmc`, ...).
+    fn name(&self) -> &'static str;
+    /// Number of DOFs it drives.
+    fn dofs(&self) -> usize;
+    /// One control period starting at time `t` [s] and lasting `dt` [s]: from errors `e`,
+    /// their rates `e_dot` and the reference accelerations `xr_ddot`, writes the commands `q`
+    /// (held over the period) and advances any internal state over `dt`.
+    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]);
+    /// Sliding variables of the last update.
+    fn sliding(&self) -> &[f64];
+}

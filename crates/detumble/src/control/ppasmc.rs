@@ -1,0 +1,218 @@
+//! Prescribed-performance adaptive sliding-mode control, per DOF (paper eqs. 21-30 as
+//! corrected; derivation in `docs/control.md`).
+//!
+//! Plant (frozen coefficients): `beta x_ddot = Q + f`. With the transform of [`super::ppc`]:
+//!
+//! ```text
+//! s      = lambda theta + theta_dot                          (E12: the paper prints lambda theta_dot)
+//! W      = lambda theta_dot + D + C x_r_ddot                 (the paper sets x_r_ddot = 0)
+//! Q      = beta_hat / C (W + k s + epsilon sw(s)) - f_hat    (eq. 29)
+//! beta_hat_dot = gamma_beta W s     (projected onto [beta_min, beta_max])
+//! f_hat_dot    = -gamma_f C s                                (eq. 30; its signs are right)
+//! ```
+//!
+//! With `e_beta = beta_hat - beta`, `e_f = f_hat - f` and the Lyapunov function
+//! `V = beta s^2 / 2 + e_beta^2 / (2 gamma_beta) + e_f^2 / (2 gamma_f)` (E16: weighted by the
+//! true `beta`), `V_dot = -beta_hat (k s^2 + epsilon s sw(s)) <= 0` while `beta_hat > 0`.
+
+use super::boundary::{Boundary, BoundaryFn};
+use super::ppc::{Funnel, Transformed};
+use super::{JointController, Switching};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// PPASMC gains for one DOF.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpasmcGains {
+    /// Surface slope `lambda` [1/s] (Table 4: 3).
+    pub lambda: f64,
+    /// Reaching gain `k` [1/s] (Table 4: 10 for the arm joints, 5 for the effector).
+    pub k: f64,
+    /// Switching gain `epsilon` [1/s^2] (Table 4: 0.001).
+    pub epsilon: f64,
+    /// Adaptation gain of `beta_hat`, `gamma_beta` (Table 4 `Gamma_1`: 20 arm, 0.05 effector).
+    pub gamma_beta: f64,
+    /// Adaptation gain of `f_hat`, `gamma_f` (Table 4 `Gamma_2`: 3 arm, 0.5 effector).
+    pub gamma_f: f64,
+    /// `sgn` or saturation (default: saturation, layer 0.01 1/s).
+    pub switching: Switching,
+    /// Feed the reference acceleration forward (`C x_r_ddot` in `W`); the paper sets it to
+    /// zero (`false` reproduces that literally).
+    pub feedforward: bool,
+    /// Projection bounds of `beta_hat` relative to its initial value (default [0.2, 5]).
+    pub beta_range: [f64; 2],
+}
+
+impl Default for PpasmcGains {
+    fn default() -> Self {
+        PpasmcGains {
+            lambda: 3.0,
+            k: 10.0,
+            epsilon: 0.001,
+            gamma_beta: 20.0,
+            gamma_f: 3.0,
+            switching: Switching::Saturation { layer: 0.01 },
+            feedforward: true,
+            beta_range: [0.2, 5.0],
+        }
+    }
+}
+
+impl PpasmcGains {
+    /// Table 4's gains for the effector DOF `x_c`.
+    pub fn paper_claw() -> Self {
+        PpasmcGains { k: 5.0, gamma_beta: 0.05, gamma_f: 0.5, ..Default::default() }
+    }
+
+    /// Checks every gain; `prefix` names the scenario table.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        let bad = |f: &str, r: String| Err(Error::InvalidParameter { field: format!("{prefix}.{f}"), reason: r });
+        for (name, x) in [("lambda", self.lambda), ("k", self.k), ("gamma_beta", self.gamma_beta), ("gamma_f", self.gamma_f)] {
+            if !(x.is_finite() && x > 0.0) {
+                return bad(name, format!("must be positive, got {x}"));
+            }
+        }
+        if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
+            return bad("epsilon", format!("must be >= 0, got {}", self.epsilon));
+        }
+        let [lo, hi] = self.beta_range;
+        if !(lo > 0.0 && lo <= 1.0 && hi >= 1.0 && hi.is_finite()) {
+            return bad("beta_range", format!("must satisfy 0 < lo <= 1 <= hi, got [{lo}, {hi}]"));
+        }
+        self.switching.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.switching.{f}"), reason: r })
+    }
+}
+
+/// One evaluation of the law for one DOF.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PpasmcLaw {
+    /// Command `Q`.
+    pub q: f64,
+    /// Sliding variable `s`.
+    pub s: f64,
+    /// `W = lambda theta_dot + D + C x_r_ddot`.
+    pub w: f64,
+    /// The transformed error.
+    pub transformed: Transformed,
+    /// `d beta_hat / dt` before projection.
+    pub beta_hat_dot: f64,
+    /// `d f_hat / dt`.
+    pub f_hat_dot: f64,
+}
+
+/// The PPASMC law for one DOF (pure: no state), with boundary value `alpha = (a, a_dot,
+/// a_ddot)`, estimates `beta_hat`, `f_hat`. Gains are used as given (no validation), so tests
+/// may flip the adaptation signs.
+#[inline]
+pub fn ppasmc_law(
+    g: &PpasmcGains,
+    funnel: &Funnel,
+    alpha: (f64, f64, f64),
+    e: f64,
+    e_dot: f64,
+    xr_ddot: f64,
+    beta_hat: f64,
+    f_hat: f64,
+) -> PpasmcLaw {
+    let tr = funnel.transform(e, e_dot, alpha);
+    let s = g.lambda * tr.theta + tr.theta_dot;
+    let ff = if g.feedforward { tr.c * xr_ddot } else { 0.0 };
+    let w = g.lambda * tr.theta_dot + tr.d + ff;
+    let q = beta_hat / tr.c * (w + g.k * s + g.epsilon * g.switching.apply(s)) - f_hat;
+    PpasmcLaw { q, s, w, transformed: tr, beta_hat_dot: g.gamma_beta * w * s, f_hat_dot: -g.gamma_f * tr.c * s }
+}
+
+/// PPASMC on `n` DOFs with its adaptive estimates (internal state, exposed for logging).
+#[derive(Clone, Debug)]
+pub struct Ppasmc {
+    gains: Vec<PpasmcGains>,
+    boundaries: Vec<BoundaryFn>,
+    funnel: Funnel,
+    beta_min: Vec<f64>,
+    beta_max: Vec<f64>,
+    /// Current `beta_hat` per DOF.
+    pub beta_hat: Vec<f64>,
+    /// Current `f_hat` per DOF.
+    pub f_hat: Vec<f64>,
+    /// Last evaluation per DOF.
+    pub last: Vec<PpasmcLaw>,
+    /// Number of (DOF, update) pairs whose error was clamped at the funnel margin.
+    pub clamp_events: u64,
+    s: Vec<f64>,
+}
+
+impl Ppasmc {
+    /// Validated controller with initial estimates `beta0` (`f_hat(0) = 0`); `prefix` names
+    /// the scenario table in errors.
+    pub fn new(gains: Vec<PpasmcGains>, boundaries: Vec<BoundaryFn>, funnel: Funnel, beta0: Vec<f64>, prefix: &str) -> Result<Self> {
+        let n = gains.len();
+        for (what, len) in [("boundaries", boundaries.len()), ("beta0", beta0.len())] {
+            if len != n {
+                return Err(Error::DimensionMismatch { quantity: format!("{prefix}.{what}"), expected: n, found: len });
+            }
+        }
+        for (k, g) in gains.iter().enumerate() {
+            g.validate(&format!("{prefix}.gains[{k}]"))?;
+        }
+        for (k, b) in boundaries.iter().enumerate() {
+            b.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.boundaries[{k}].{f}"), reason: r })?;
+        }
+        funnel.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.funnel.{f}"), reason: r })?;
+        if let Some(k) = beta0.iter().position(|b| !(b.is_finite() && *b > 0.0)) {
+            return Err(Error::InvalidParameter { field: format!("{prefix}.beta0[{k}]"), reason: format!("must be positive, got {}", beta0[k]) });
+        }
+        let beta_min = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[0]).collect();
+        let beta_max = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[1]).collect();
+        Ok(Ppasmc { gains, boundaries, funnel, beta_min, beta_max, f_hat: vec![0.0; n], beta_hat: beta0, last: vec![PpasmcLaw::default(); n], clamp_events: 0, s: vec![0.0; n] })
+    }
+
+    /// Checks that the initial errors `e0` lie inside the funnels at `t0` (Theorem 1 needs it);
+    /// the error names the DOF.
+    pub fn check_initial(&self, t0: f64, e0: &[f64], prefix: &str) -> Result<()> {
+        for (k, (&e, b)) in e0.iter().zip(&self.boundaries).enumerate() {
+            let a = b.eval(t0).0;
+            if !self.funnel.contains(e, a) {
+                return Err(Error::InvalidParameter {
+                    field: format!("{prefix}.boundaries[{k}]"),
+                    reason: format!("initial error {e:e} lies outside the funnel (-{}, {}) x alpha(0) = {a:e}", self.funnel.delta_l, self.funnel.delta_u),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The boundary of DOF `k`.
+    pub fn boundary(&self, k: usize) -> &BoundaryFn {
+        &self.boundaries[k]
+    }
+}
+
+impl JointController for Ppasmc {
+    fn name(&self) -> &'static str {
+        "ppasmc"
+    }
+    fn dofs(&self) -> usize {
+        self.gains.len()
+    }
+    /// Computes `Q`, then advances the estimates over the hold period `dt` (explicit Euler
+    /// with projection: the estimates change at the controller's rate, as they would on a
+    /// sampled controller).
+    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+        for k in 0..self.gains.len() {
+            let alpha = self.boundaries[k].eval(t);
+            let law = ppasmc_law(&self.gains[k], &self.funnel, alpha, e[k], e_dot[k], xr_ddot[k], self.beta_hat[k], self.f_hat[k]);
+            if law.transformed.clamped {
+                self.clamp_events += 1;
+            }
+            q[k] = law.q;
+            self.s[k] = law.s;
+            self.last[k] = law;
+            self.beta_hat[k] = (self.beta_hat[k] + dt * law.beta_hat_dot).clamp(self.beta_min[k], self.beta_max[k]);
+            self.f_hat[k] += dt * law.f_hat_dot;
+        }
+    }
+    fn sliding(&self) -> &[f64] {
+        &self.s
+    }
+}

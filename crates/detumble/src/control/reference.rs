@@ -1,0 +1,98 @@
+//! Reference generation with exact first and second derivatives: quintic schedules, held
+//! joints, and the wrist (spherical-joint) reference that makes the effector follow the coning
+//! contact face.
+
+use super::jet::{constant_mat, matmul, minimal_rotation, Jet, JetVec3};
+use crate::math::{Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// A rest-to-rest quintic from `x0` at `t0` to `x1` at `t1` (zero rate and acceleration at both
+/// ends), constant outside `[t0, t1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Quintic {
+    /// Start time [s].
+    pub t0: f64,
+    /// End time [s] (`> t0`).
+    pub t1: f64,
+    /// Start value.
+    pub x0: f64,
+    /// End value.
+    pub x1: f64,
+}
+
+impl Quintic {
+    /// `(x, x_dot, x_ddot)` at time `t`.
+    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let span = self.t1 - self.t0;
+        if t <= self.t0 {
+            return (self.x0, 0.0, 0.0);
+        }
+        if t >= self.t1 {
+            return (self.x1, 0.0, 0.0);
+        }
+        let s = (t - self.t0) / span;
+        let dx = self.x1 - self.x0;
+        let (s2, s3) = (s * s, s * s * s);
+        (
+            self.x0 + dx * (10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2),
+            dx * (30.0 * s2 - 60.0 * s3 + 30.0 * s2 * s2) / span,
+            dx * (60.0 * s - 180.0 * s2 + 120.0 * s3) / (span * span),
+        )
+    }
+}
+
+/// How the wrist follows the coning contact face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Following {
+    /// Hold the initial wrist angles (the hand does not follow the face).
+    None,
+    /// Rotate the hand by the minimal rotation taking the initial face normal to the current
+    /// one, `R_h(t) = S(n0 -> n(t)) R_h(0)`, so the hand axis stays normal to the face.
+    #[default]
+    Orientation,
+}
+
+/// Wrist-angle reference for one arm: the Cardan angles `(q5, q6, q7)` of an X-Y-Z wrist,
+/// relative to link 4 (held fixed), that give the hand orientation asked for by [`Following`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WristFollowing {
+    /// Following mode.
+    pub mode: Following,
+    /// World orientation of link 4 (constant while joints 1-4 are held).
+    pub world_from_link4: Mat3,
+    /// World orientation of the hand at the start.
+    pub world_from_hand0: Mat3,
+    /// Face normal at the start, world (unit).
+    pub n0: Vec3,
+    /// Wrist angles at the start [rad].
+    pub q0: [f64; 3],
+}
+
+impl WristFollowing {
+    /// The wrist reference `[(q, q_dot, q_ddot); 3]` for the current face normal `n` (unit) and
+    /// its first two time derivatives (world), e.g. `n_dot = omega x n`,
+    /// `n_ddot = omega_dot x n + omega x n_dot` for a target spinning at `omega`.
+    pub fn eval(&self, n: &Vec3, n_dot: &Vec3, n_ddot: &Vec3) -> [(f64, f64, f64); 3] {
+        if self.mode == Following::None {
+            return self.q0.map(|q| (q, 0.0, 0.0));
+        }
+        let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));
+        let j0: JetVec3 = std::array::from_fn(|k| Jet::constant(self.n0[k]));
+        let s = minimal_rotation(&j0, &jn);
+        let r_des = matmul(&s, &constant_mat(&self.world_from_hand0));
+        let r_rel = matmul(&constant_mat(&self.world_from_link4.transpose()), &r_des);
+        // R = Rx(a) Ry(b) Rz(c): R02 = sin b, R12 = -sin a cos b, R22 = cos a cos b,
+        // R01 = -cos b sin c, R00 = cos b cos c
+        let b = r_rel[0][2].asin();
+        let a = Jet::atan2(-r_rel[1][2], r_rel[2][2]);
+        let c = Jet::atan2(-r_rel[0][1], r_rel[0][0]);
+        // keep the branch nearest the initial angles (atan2 wraps at pi)
+        let unwrap = |j: Jet, q0: f64| {
+            let k = ((q0 - j.v) / std::f64::consts::TAU).round();
+            (j.v + k * std::f64::consts::TAU, j.d, j.dd)
+        };
+        [unwrap(a, self.q0[0]), unwrap(b, self.q0[1]), unwrap(c, self.q0[2])]
+    }
+}
