@@ -179,8 +179,12 @@ impl Reduction {
             });
         }
         // branch-induced sparsity survives the reduction when each driver is an ancestor of its
-        // followers; otherwise the reduced mass matrix is factorized densely
-        let sparse = resolved.iter().all(|&(f, d, _)| model.is_ancestor(d, f));
+        // followers, or when a follower is a leaf whose parent is an ancestor of the driver;
+        // otherwise the reduced mass matrix is factorized densely
+        let sparse = resolved.iter().all(|&(f, d, _)| {
+            let leaf_beside = model.subtree_end(f) == f + 1 && model.bodies()[f].parent.is_some_and(|p| model.is_ancestor(p, d));
+            model.is_ancestor(d, f) || leaf_beside
+        });
         let red_dof_parent: Vec<Option<usize>> = (0..red_v_to_tree.len())
             .map(|r| {
                 if !sparse {
