@@ -21,6 +21,7 @@ pub mod target;
 pub mod robot;
 pub mod contact;
 pub mod control;
+pub mod sim;
 pub mod envelope;
 
 pub use error::{Error, Result};

@@ -17,7 +17,9 @@ pub enum FrictionLaw {
     },
     /// Elastic-plastic bristle: a tangential spring `k_t` with damper `c_t` on the deflection
     /// `z`; while `|k_t z + c_t v_t| <= mu_s F_n` the tip sticks, beyond it slips with
-    /// `|F_t| = mu_k F_n` and the deflection is projected back onto the kinetic cone.
+    /// `|F_t| = mu_k F_n` opposing the slip, and the deflection is projected back onto the
+    /// kinetic cone; a slipping tip sticks again only once its slip speed drops below
+    /// `restick_speed`.
     StickSlip {
         /// Static coefficient `mu_s` [-].
         mu_static: f64,
@@ -27,7 +29,14 @@ pub enum FrictionLaw {
         stiffness: f64,
         /// Tangential damping `c_t` [N s/m].
         damping: f64,
+        /// Slip speed below which a slipping tip may stick again [m/s] (default 1e-4).
+        #[serde(default = "default_restick")]
+        restick_speed: f64,
     },
+}
+
+fn default_restick() -> f64 {
+    1e-4
 }
 
 impl Default for FrictionLaw {
@@ -38,11 +47,11 @@ impl Default for FrictionLaw {
 
 impl FrictionLaw {
     /// Friction force on the tip [N] for normal force `fn_` [N], tangential slip velocity of the
-    /// tip relative to the surface `v_t` [m/s] and bristle deflection `z` [m]; also returns the
-    /// deflection rate to integrate (the slip velocity for the bristle law, zero for the
-    /// regularized law) and whether the tip slips.
+    /// tip relative to the surface `v_t` [m/s], bristle deflection `z` [m] and whether the tip
+    /// was slipping at the last step; also returns the deflection rate to integrate (the slip
+    /// velocity for the bristle law, zero for the regularized law) and whether the tip slips.
     #[inline]
-    pub fn force(&self, fn_: f64, v_t: &Vec3, z: &Vec3) -> (Vec3, Vec3, bool) {
+    pub fn force(&self, fn_: f64, v_t: &Vec3, z: &Vec3, was_slipping: bool) -> (Vec3, Vec3, bool) {
         if fn_ <= 0.0 {
             return (Vec3::zeros(), Vec3::zeros(), false);
         }
@@ -54,17 +63,21 @@ impl FrictionLaw {
                 }
                 (-(mu * fn_ * (s / speed).tanh() / s) * v_t, Vec3::zeros(), true)
             }
-            FrictionLaw::StickSlip { mu_static, mu_kinetic, stiffness, damping } => {
+            FrictionLaw::StickSlip { mu_static, mu_kinetic, stiffness, damping, restick_speed } => {
+                let speed = v_t.norm();
+                if was_slipping && speed > restick_speed {
+                    // sliding: kinetic friction against the slip
+                    return (-(mu_kinetic * fn_ / speed) * v_t, *v_t, true);
+                }
                 let trial = -(stiffness * z + damping * v_t);
                 let t = trial.norm();
                 if t <= mu_static * fn_ {
                     (trial, *v_t, false)
                 } else {
-                    // slipping: kinetic force along the trial direction; the deflection keeps
-                    // following the slip and is projected back onto the kinetic cone after the
-                    // step, so it turns with the slip direction
-                    let f = trial * (mu_kinetic * fn_ / t);
-                    (f, *v_t, true)
+                    // breaking away: kinetic force along the trial direction; the deflection
+                    // keeps following the slip and is projected back onto the kinetic cone after
+                    // the step
+                    (trial * (mu_kinetic * fn_ / t), *v_t, true)
                 }
             }
         }
@@ -105,7 +118,10 @@ impl FrictionLaw {
                     return Err(("speed", format!("must be positive, got {speed}")));
                 }
             }
-            FrictionLaw::StickSlip { mu_static, mu_kinetic, stiffness, damping } => {
+            FrictionLaw::StickSlip { mu_static, mu_kinetic, stiffness, damping, restick_speed } => {
+                if !(restick_speed.is_finite() && restick_speed >= 0.0) {
+                    return Err(("restick_speed", format!("must be >= 0, got {restick_speed}")));
+                }
                 if !(mu_kinetic.is_finite() && mu_kinetic >= 0.0) {
                     return Err(("mu_kinetic", format!("must be >= 0, got {mu_kinetic}")));
                 }

@@ -106,12 +106,19 @@ pub struct ContactMemory {
     pub deflection: Vec<Vec3>,
     /// Rate of the deflection from the last evaluation, world [m/s].
     pub deflection_rate: Vec<Vec3>,
+    /// Whether each tip was slipping at the last step (stick-slip law).
+    pub slipping: Vec<bool>,
 }
 
 impl ContactMemory {
     /// Fresh memory for `n` tips.
     pub fn new(n: usize) -> Self {
-        ContactMemory { impact_speed: vec![0.0; n], deflection: vec![Vec3::zeros(); n], deflection_rate: vec![Vec3::zeros(); n] }
+        ContactMemory {
+            impact_speed: vec![0.0; n],
+            deflection: vec![Vec3::zeros(); n],
+            deflection_rate: vec![Vec3::zeros(); n],
+            slipping: vec![false; n],
+        }
     }
 }
 
@@ -124,6 +131,8 @@ pub struct ContactModel {
     pub tips: Vec<Tip>,
     /// Target boxes: the main box first, then the panels.
     pub boxes: Vec<TargetBox>,
+    /// Hunt-Crossley damping factor `a(e)`, solved once.
+    hc_factor: f64,
 }
 
 impl ContactModel {
@@ -132,10 +141,14 @@ impl ContactModel {
         params.validate()?;
         for (k, t) in tips.iter().enumerate() {
             if !(t.radius.is_finite() && t.radius > 0.0) {
-                return Err(Error::InvalidParameter { field: format!("tips[{k}].radius"), reason: format!("must be positive, got {}", t.radius) });
+                return Err(Error::InvalidParameter {
+                    field: format!("tips[{k}].radius"),
+                    reason: format!("must be positive, got {}", t.radius),
+                });
             }
         }
-        Ok(ContactModel { params, tips, boxes })
+        let hc_factor = params.normal.damping_factor();
+        Ok(ContactModel { params, tips, boxes, hc_factor })
     }
 
     /// Evaluates every tip against the target.
@@ -173,7 +186,13 @@ impl ContactModel {
                 }
             }
             let rec = &mut records[k];
-            *rec = ContactRecord { gap: best.gap, target_box: best_box, point: best.point, normal: best.normal, ..Default::default() };
+            *rec = ContactRecord {
+                gap: best.gap,
+                target_box: best_box,
+                point: best.point,
+                normal: best.normal,
+                ..Default::default()
+            };
             // relative velocity of the tip's and the target's material points at the contact point
             let tip_twist = x.act_motion(&robot_twist_body[tip.body]);
             let v_rel = tip_twist.velocity_at(&best.point) - target_twist.velocity_at(&best.point);
@@ -185,8 +204,13 @@ impl ContactModel {
             }
             rec.in_contact = true;
             let v0 = if memory.impact_speed[k] > 0.0 { memory.impact_speed[k] } else { rec.penetration_rate.max(0.0) };
-            rec.normal_force = self.params.normal.force(-best.gap, rec.penetration_rate, v0);
-            let (ft, _, slipping) = self.params.friction.force(rec.normal_force, &rec.slip_velocity, &memory.deflection[k]);
+            rec.normal_force = self.params.normal.force_with(-best.gap, rec.penetration_rate, v0, self.hc_factor);
+            let (ft, _, slipping) = self.params.friction.force(
+                rec.normal_force,
+                &rec.slip_velocity,
+                &memory.deflection[k],
+                memory.slipping[k],
+            );
             rec.friction_force = ft;
             rec.slipping = slipping;
             let (on_tip, on_target) = wrench::action_reaction(&best.point, &rec.force_on_tip());
@@ -205,13 +229,20 @@ impl ContactModel {
                 memory.impact_speed[k] = 0.0;
                 memory.deflection[k] = Vec3::zeros();
                 memory.deflection_rate[k] = Vec3::zeros();
+                memory.slipping[k] = false;
                 continue;
             }
             if memory.impact_speed[k] == 0.0 {
                 memory.impact_speed[k] = rec.penetration_rate.max(1e-12);
             }
             if let FrictionLaw::StickSlip { .. } = self.params.friction {
-                let (_, zdot, slipping) = self.params.friction.force(rec.normal_force, &rec.slip_velocity, &memory.deflection[k]);
+                let (_, zdot, slipping) = self.params.friction.force(
+                    rec.normal_force,
+                    &rec.slip_velocity,
+                    &memory.deflection[k],
+                    memory.slipping[k],
+                );
+                memory.slipping[k] = slipping;
                 // keep the deflection tangent to the current surface
                 let n = rec.normal;
                 let mut z = memory.deflection[k] + zdot * dt;

@@ -61,7 +61,13 @@ impl BoundaryFn {
 
     /// Checks the parameters so that `alpha(t) > 0` for all `t`; names the field at fault.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let pos = |n: &'static str, x: f64| if x.is_finite() && x > 0.0 { Ok(()) } else { Err((n, format!("must be positive and finite, got {x}"))) };
+        let pos = |n: &'static str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err((n, format!("must be positive and finite, got {x}")))
+            }
+        };
         match *self {
             BoundaryFn::Exponential { alpha0, alpha_inf, rate } => {
                 pos("alpha_inf", alpha_inf)?;

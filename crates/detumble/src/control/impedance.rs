@@ -104,7 +104,11 @@ impl Impedance {
 /// Drive reference `(x_c, x_c_dot, x_c_ddot)` and whether it was clamped to the drive range,
 /// from the nominal drive schedule `(x_nom, x_nom_dot, x_nom_ddot)` and the adjustment
 /// `(dx, dx_dot, dx_ddot)`.
-pub fn drive_reference(eff: &EffectorGeometry, nominal: (f64, f64, f64), adjust: (f64, f64, f64)) -> ((f64, f64, f64), bool) {
+pub fn drive_reference(
+    eff: &EffectorGeometry,
+    nominal: (f64, f64, f64),
+    adjust: (f64, f64, f64),
+) -> ((f64, f64, f64), bool) {
     let (r, l) = (eff.r0, eff.finger_length);
     let (xn, xnd, xndd) = nominal;
     // L(x) and its derivatives

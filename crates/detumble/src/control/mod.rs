@@ -63,16 +63,54 @@ impl Switching {
     }
 }
 
-/// A per-DOF tracking controller with a zero-order hold.
+/// A per-DOF tracking controller.
+///
+/// Two ways to run it: sampled, [`JointController::update`] once per control period (zero-order
+/// hold); or continuous, [`JointController::linearize`] at every integrator step (the command
+/// and its slopes, for a linearly implicit integrator) followed by
+/// [`JointController::advance`].
 pub trait JointController {
     /// Short name (`smc`, `ppasmc`, ...).
     fn name(&self) -> &'static str;
     /// Number of DOFs it drives.
     fn dofs(&self) -> usize;
+    /// The commands `q` for errors `e`, rates `e_dot` and reference accelerations `xr_ddot`
+    /// at time `t`, with their slopes `dq_de = dQ/de` and `dq_dedot = dQ/de_dot` (diagonal);
+    /// changes no internal state except the logged sliding variables.
+    #[allow(clippy::too_many_arguments)]
+    fn linearize(
+        &mut self,
+        t: f64,
+        e: &[f64],
+        e_dot: &[f64],
+        xr_ddot: &[f64],
+        q: &mut [f64],
+        dq_de: &mut [f64],
+        dq_dedot: &mut [f64],
+    );
+    /// Advances the internal state (adaptive estimates) over `dt` [s] from the last
+    /// `linearize` call.
+    fn advance(&mut self, dt: f64);
     /// One control period starting at time `t` [s] and lasting `dt` [s]: from errors `e`,
     /// their rates `e_dot` and the reference accelerations `xr_ddot`, writes the commands `q`
     /// (held over the period) and advances any internal state over `dt`.
-    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]);
+    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+        let mut a = [0.0; 16];
+        let mut b = [0.0; 16];
+        let n = self.dofs();
+        if n <= 16 {
+            self.linearize(t, e, e_dot, xr_ddot, q, &mut a[..n], &mut b[..n]);
+        } else {
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            self.linearize(t, e, e_dot, xr_ddot, q, &mut a, &mut b);
+        }
+        self.advance(dt);
+    }
     /// Sliding variables of the last update.
     fn sliding(&self) -> &[f64];
+    /// How many (DOF, update) pairs had their error clamped at the funnel margin (0 for
+    /// controllers without a funnel).
+    fn clamp_events(&self) -> u64 {
+        0
+    }
 }

@@ -68,7 +68,9 @@ impl PpasmcGains {
     /// Checks every gain; `prefix` names the scenario table.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         let bad = |f: &str, r: String| Err(Error::InvalidParameter { field: format!("{prefix}.{f}"), reason: r });
-        for (name, x) in [("lambda", self.lambda), ("k", self.k), ("gamma_beta", self.gamma_beta), ("gamma_f", self.gamma_f)] {
+        for (name, x) in
+            [("lambda", self.lambda), ("k", self.k), ("gamma_beta", self.gamma_beta), ("gamma_f", self.gamma_f)]
+        {
             if !(x.is_finite() && x > 0.0) {
                 return bad(name, format!("must be positive, got {x}"));
             }
@@ -80,7 +82,9 @@ impl PpasmcGains {
         if !(lo > 0.0 && lo <= 1.0 && hi >= 1.0 && hi.is_finite()) {
             return bad("beta_range", format!("must satisfy 0 < lo <= 1 <= hi, got [{lo}, {hi}]"));
         }
-        self.switching.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.switching.{f}"), reason: r })
+        self.switching
+            .validate()
+            .map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.switching.{f}"), reason: r })
     }
 }
 
@@ -145,7 +149,13 @@ pub struct Ppasmc {
 impl Ppasmc {
     /// Validated controller with initial estimates `beta0` (`f_hat(0) = 0`); `prefix` names
     /// the scenario table in errors.
-    pub fn new(gains: Vec<PpasmcGains>, boundaries: Vec<BoundaryFn>, funnel: Funnel, beta0: Vec<f64>, prefix: &str) -> Result<Self> {
+    pub fn new(
+        gains: Vec<PpasmcGains>,
+        boundaries: Vec<BoundaryFn>,
+        funnel: Funnel,
+        beta0: Vec<f64>,
+        prefix: &str,
+    ) -> Result<Self> {
         let n = gains.len();
         for (what, len) in [("boundaries", boundaries.len()), ("beta0", beta0.len())] {
             if len != n {
@@ -156,15 +166,34 @@ impl Ppasmc {
             g.validate(&format!("{prefix}.gains[{k}]"))?;
         }
         for (k, b) in boundaries.iter().enumerate() {
-            b.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.boundaries[{k}].{f}"), reason: r })?;
+            b.validate().map_err(|(f, r)| Error::InvalidParameter {
+                field: format!("{prefix}.boundaries[{k}].{f}"),
+                reason: r,
+            })?;
         }
-        funnel.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.funnel.{f}"), reason: r })?;
+        funnel
+            .validate()
+            .map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.funnel.{f}"), reason: r })?;
         if let Some(k) = beta0.iter().position(|b| !(b.is_finite() && *b > 0.0)) {
-            return Err(Error::InvalidParameter { field: format!("{prefix}.beta0[{k}]"), reason: format!("must be positive, got {}", beta0[k]) });
+            return Err(Error::InvalidParameter {
+                field: format!("{prefix}.beta0[{k}]"),
+                reason: format!("must be positive, got {}", beta0[k]),
+            });
         }
         let beta_min = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[0]).collect();
         let beta_max = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[1]).collect();
-        Ok(Ppasmc { gains, boundaries, funnel, beta_min, beta_max, f_hat: vec![0.0; n], beta_hat: beta0, last: vec![PpasmcLaw::default(); n], clamp_events: 0, s: vec![0.0; n] })
+        Ok(Ppasmc {
+            gains,
+            boundaries,
+            funnel,
+            beta_min,
+            beta_max,
+            f_hat: vec![0.0; n],
+            beta_hat: beta0,
+            last: vec![PpasmcLaw::default(); n],
+            clamp_events: 0,
+            s: vec![0.0; n],
+        })
     }
 
     /// Checks that the initial errors `e0` lie inside the funnels at `t0` (Theorem 1 needs it);
@@ -175,7 +204,10 @@ impl Ppasmc {
             if !self.funnel.contains(e, a) {
                 return Err(Error::InvalidParameter {
                     field: format!("{prefix}.boundaries[{k}]"),
-                    reason: format!("initial error {e:e} lies outside the funnel (-{}, {}) x alpha(0) = {a:e}", self.funnel.delta_l, self.funnel.delta_u),
+                    reason: format!(
+                        "initial error {e:e} lies outside the funnel (-{}, {}) x alpha(0) = {a:e}",
+                        self.funnel.delta_l, self.funnel.delta_u
+                    ),
                 });
             }
         }
@@ -195,24 +227,54 @@ impl JointController for Ppasmc {
     fn dofs(&self) -> usize {
         self.gains.len()
     }
-    /// Computes `Q`, then advances the estimates over the hold period `dt` (explicit Euler
-    /// with projection: the estimates change at the controller's rate, as they would on a
-    /// sampled controller).
-    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+    /// Computes `Q` and its slopes. The slopes are the law's small-error limit,
+    /// `dQ/de ~ beta_hat (k + eps sw') lambda` and `dQ/de_dot ~ beta_hat (lambda + k + eps sw')`
+    /// (for `|h| << 1`, `alpha_dot ~ 0`): they only stabilize the implicit step, the command
+    /// itself is exact.
+    fn linearize(
+        &mut self,
+        t: f64,
+        e: &[f64],
+        e_dot: &[f64],
+        xr_ddot: &[f64],
+        q: &mut [f64],
+        dq_de: &mut [f64],
+        dq_dedot: &mut [f64],
+    ) {
         for k in 0..self.gains.len() {
             let alpha = self.boundaries[k].eval(t);
-            let law = ppasmc_law(&self.gains[k], &self.funnel, alpha, e[k], e_dot[k], xr_ddot[k], self.beta_hat[k], self.f_hat[k]);
+            let g = &self.gains[k];
+            let bh = self.beta_hat[k];
+            let law = ppasmc_law(g, &self.funnel, alpha, e[k], e_dot[k], xr_ddot[k], bh, self.f_hat[k]);
             if law.transformed.clamped {
                 self.clamp_events += 1;
             }
             q[k] = law.q;
             self.s[k] = law.s;
             self.last[k] = law;
+            let dsw = match g.switching {
+                Switching::Saturation { layer } if law.s.abs() < layer => 1.0 / layer,
+                _ => 0.0,
+            };
+            let reach = g.k + g.epsilon * dsw;
+            dq_de[k] = bh * reach * g.lambda;
+            dq_dedot[k] = bh * (g.lambda + reach);
+        }
+    }
+
+    /// Advances the estimates over `dt` by explicit Euler with projection.
+    fn advance(&mut self, dt: f64) {
+        for k in 0..self.gains.len() {
+            let law = &self.last[k];
             self.beta_hat[k] = (self.beta_hat[k] + dt * law.beta_hat_dot).clamp(self.beta_min[k], self.beta_max[k]);
             self.f_hat[k] += dt * law.f_hat_dot;
         }
     }
+
     fn sliding(&self) -> &[f64] {
         &self.s
+    }
+    fn clamp_events(&self) -> u64 {
+        self.clamp_events
     }
 }

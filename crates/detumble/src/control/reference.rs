@@ -54,8 +54,9 @@ pub enum Following {
     Orientation,
 }
 
-/// Wrist-angle reference for one arm: the Cardan angles `(q5, q6, q7)` of an X-Y-Z wrist,
-/// relative to link 4 (held fixed), that give the hand orientation asked for by [`Following`].
+/// Wrist-angle reference for one arm: the Cardan angles `(q5, q6, q7)` of a wrist turning
+/// about `(s1 x, s2 y, s3 z)` (signs `axis_signs`), relative to link 4 (held fixed), that give the
+/// hand orientation asked for by [`Following`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WristFollowing {
     /// Following mode.
@@ -68,6 +69,8 @@ pub struct WristFollowing {
     pub n0: Vec3,
     /// Wrist angles at the start [rad].
     pub q0: [f64; 3],
+    /// Sign of each wrist axis against +x, +y, +z (a mirrored arm turns about -x, +y, -z).
+    pub axis_signs: [f64; 3],
 }
 
 impl WristFollowing {
@@ -93,6 +96,13 @@ impl WristFollowing {
             let k = ((q0 - j.v) / std::f64::consts::TAU).round();
             (j.v + k * std::f64::consts::TAU, j.d, j.dd)
         };
-        [unwrap(a, self.q0[0]), unwrap(b, self.q0[1]), unwrap(c, self.q0[2])]
+        // a joint turning about -x by q is Rx(-q): the joint angle is the Cardan angle times the sign
+        let sg = self.axis_signs;
+        let signed = |j: Jet, s: f64| Jet::new(j.v * s, j.d * s, j.dd * s);
+        [
+            unwrap(signed(a, sg[0]), self.q0[0]),
+            unwrap(signed(b, sg[1]), self.q0[1]),
+            unwrap(signed(c, sg[2]), self.q0[2]),
+        ]
     }
 }

@@ -40,7 +40,9 @@ impl SmcGains {
         if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
             return bad("epsilon", format!("must be >= 0, got {}", self.epsilon));
         }
-        self.switching.validate().map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.switching.{f}"), reason: r })
+        self.switching
+            .validate()
+            .map_err(|(f, r)| Error::InvalidParameter { field: format!("{prefix}.switching.{f}"), reason: r })
     }
 
     /// The law for one DOF: returns `(Q, s)` for error `e`, rate `e_dot`, reference
@@ -66,13 +68,20 @@ impl Smc {
     /// Validated controller; `prefix` names the scenario table in errors.
     pub fn new(gains: Vec<SmcGains>, beta_bar: Vec<f64>, prefix: &str) -> Result<Self> {
         if gains.len() != beta_bar.len() {
-            return Err(Error::DimensionMismatch { quantity: format!("{prefix}.beta_bar"), expected: gains.len(), found: beta_bar.len() });
+            return Err(Error::DimensionMismatch {
+                quantity: format!("{prefix}.beta_bar"),
+                expected: gains.len(),
+                found: beta_bar.len(),
+            });
         }
         for (k, g) in gains.iter().enumerate() {
             g.validate(&format!("{prefix}[{k}]"))?;
         }
         if let Some(k) = beta_bar.iter().position(|b| !(b.is_finite() && *b > 0.0)) {
-            return Err(Error::InvalidParameter { field: format!("{prefix}.beta_bar[{k}]"), reason: format!("must be positive, got {}", beta_bar[k]) });
+            return Err(Error::InvalidParameter {
+                field: format!("{prefix}.beta_bar[{k}]"),
+                reason: format!("must be positive, got {}", beta_bar[k]),
+            });
         }
         let n = gains.len();
         Ok(Smc { gains, beta_bar, s: vec![0.0; n] })
@@ -86,13 +95,33 @@ impl JointController for Smc {
     fn dofs(&self) -> usize {
         self.gains.len()
     }
-    fn update(&mut self, _t: f64, _dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+    fn linearize(
+        &mut self,
+        _t: f64,
+        e: &[f64],
+        e_dot: &[f64],
+        xr_ddot: &[f64],
+        q: &mut [f64],
+        dq_de: &mut [f64],
+        dq_dedot: &mut [f64],
+    ) {
         for k in 0..self.gains.len() {
-            let (qk, s) = self.gains[k].law(self.beta_bar[k], e[k], e_dot[k], xr_ddot[k]);
+            let g = &self.gains[k];
+            let (qk, s) = g.law(self.beta_bar[k], e[k], e_dot[k], xr_ddot[k]);
             q[k] = qk;
             self.s[k] = s;
+            // dQ/ds of the reaching terms (the saturation's slope inside its layer)
+            let dsw = match g.switching {
+                super::Switching::Saturation { layer } if s.abs() < layer => 1.0 / layer,
+                _ => 0.0,
+            };
+            let b = self.beta_bar[k];
+            let reach = g.k + g.epsilon * dsw;
+            dq_de[k] = b * reach * g.lambda;
+            dq_dedot[k] = b * (g.lambda + reach);
         }
     }
+    fn advance(&mut self, _dt: f64) {}
     fn sliding(&self) -> &[f64] {
         &self.s
     }

@@ -53,6 +53,18 @@ impl CouplingFn {
         }
     }
 
+    /// `(g'(x), g''(x))` without evaluating `g`.
+    #[inline]
+    pub fn slopes(&self, x: f64) -> (f64, f64) {
+        match *self {
+            CouplingFn::Linear { multiplier, .. } => (multiplier, 0.0),
+            CouplingFn::Atan { r0, multiplier, .. } => {
+                let d = x * x + r0 * r0;
+                (-multiplier * r0 / d, 2.0 * multiplier * r0 * x / (d * d))
+            }
+        }
+    }
+
     fn check(&self) -> std::result::Result<(), String> {
         match *self {
             CouplingFn::Linear { multiplier, offset } => {
@@ -182,7 +194,8 @@ impl Reduction {
         // followers, or when a follower is a leaf whose parent is an ancestor of the driver;
         // otherwise the reduced mass matrix is factorized densely
         let sparse = resolved.iter().all(|&(f, d, _)| {
-            let leaf_beside = model.subtree_end(f) == f + 1 && model.bodies()[f].parent.is_some_and(|p| model.is_ancestor(p, d));
+            let leaf_beside =
+                model.subtree_end(f) == f + 1 && model.bodies()[f].parent.is_some_and(|p| model.is_ancestor(p, d));
             model.is_ancestor(d, f) || leaf_beside
         });
         let red_dof_parent: Vec<Option<usize>> = (0..red_v_to_tree.len())
@@ -266,7 +279,7 @@ impl Reduction {
             v_tree[t] = v_r[r];
         }
         for f in &self.followers {
-            v_tree[f.tree_v] = f.function.eval(q_r[f.driver_red_q]).1 * v_r[f.driver_red_v];
+            v_tree[f.tree_v] = f.function.slopes(q_r[f.driver_red_q]).0 * v_r[f.driver_red_v];
         }
     }
 
@@ -276,7 +289,7 @@ impl Reduction {
             a_tree[t] = a_r[r];
         }
         for f in &self.followers {
-            let (_, g1, g2) = f.function.eval(q_r[f.driver_red_q]);
+            let (g1, g2) = f.function.slopes(q_r[f.driver_red_q]);
             let xd = v_r[f.driver_red_v];
             a_tree[f.tree_v] = g1 * a_r[f.driver_red_v] + g2 * xd * xd;
         }
@@ -288,7 +301,7 @@ impl Reduction {
             tau_r[r] = tau_tree[t];
         }
         for f in &self.followers {
-            tau_r[f.driver_red_v] += f.function.eval(q_r[f.driver_red_q]).1 * tau_tree[f.tree_v];
+            tau_r[f.driver_red_v] += f.function.slopes(q_r[f.driver_red_q]).0 * tau_tree[f.tree_v];
         }
     }
 

@@ -90,6 +90,10 @@ pub struct HandParams {
     pub xc_max: f64,
     /// Finger azimuths about `X_h` from `Y_h` towards `Z_h` [deg] (default 90, 210, 330).
     pub finger_azimuths_deg: [f64; 3],
+    /// Extra rotation of arm 2's fingers about its hand axis [deg] (default 180: the two hands'
+    /// tips are then point-symmetric about the target's spin axis, so the friction forces of the
+    /// two hands form a couple instead of adding up to a net force on the target).
+    pub arm2_azimuth_offset_deg: f64,
     /// Finger tip sphere radius [m] (default 0.025).
     pub tip_radius: f64,
     /// Wheel mass [kg] (paper: 0.8).
@@ -115,6 +119,7 @@ impl Default for HandParams {
             xc_min: 0.05,
             xc_max: 0.2 * 3f64.sqrt(),
             finger_azimuths_deg: [90.0, 210.0, 330.0],
+            arm2_azimuth_offset_deg: 180.0,
             tip_radius: 0.025,
             wheel_mass: 0.8,
             wheel_inertia: [0.033, 0.017, 0.017],
@@ -311,7 +316,8 @@ impl RobotParams {
             );
             let mut fingers = [0; 3];
             for (p, finger) in fingers.iter_mut().enumerate() {
-                let phi = geometry.finger_azimuths[p];
+                let phi =
+                    geometry.finger_azimuths[p] + if arm == 1 { hp.arm2_azimuth_offset_deg.to_radians() } else { 0.0 };
                 let rot = nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), phi).into_inner();
                 // finger frame = Rx(phi): x along the finger at theta = 0, y radially out at
                 // azimuth phi, hinge axis z tangential; theta tilts the finger from X_h towards y

@@ -1,0 +1,218 @@
+//! Run metrics as the paper's Table 5 defines them, plus contact duty, clamp events, peak
+//! effort, final rate and nutation. Computed from a [`Recorder`]'s columns.
+
+use super::record::Recorder;
+use serde::Serialize;
+
+/// Summary of one run.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Time of the first tip contact [s] (NaN if none).
+    pub first_contact: f64,
+    /// Angular deceleration of the target: slope of a least-squares line through the world
+    /// omega_y from first contact to the end [deg/s^2] (Table 5 row 1).
+    pub angular_acceleration_y: f64,
+    /// Variation range (max - min) of the target's displacement |r(t) - r(0)| [m] (row 2).
+    pub displacement_range: f64,
+    /// Per-axis variation ranges of the target position [m].
+    pub displacement_range_axes: [f64; 3],
+    /// Mean normal-force vector on each effector's tips while that effector touches, world [N] (row 3).
+    pub normal_force_in_contact: [[f64; 3]; 2],
+    /// Mean total normal force of each effector over the whole contact phase [N].
+    pub normal_force_mean: [f64; 2],
+    /// Mean resultant contact force and torque (about its CoM) on the target while any tip
+    /// touches, world [N], [N m] (row 4).
+    pub force_in_contact: [f64; 3],
+    /// See `force_in_contact`.
+    pub torque_in_contact: [f64; 3],
+    /// Mean |tracking error| of arm 1's seven joints over the metric window [deg] (row 5).
+    pub joint_error_mean_deg: [f64; 7],
+    /// Mean |x_c error| of each effector over the window [m].
+    pub xc_error_mean: [f64; 2],
+    /// Peak |x_c error| of each effector over the window [m] (Fig. 18).
+    pub xc_error_peak: [f64; 2],
+    /// Variation range of the tip-to-face-centre distance over the window, averaged over the
+    /// six tips [m] (row 6).
+    pub tip_distance_range: f64,
+    /// Fraction of samples after first contact in which each effector touches [-].
+    pub contact_duty: [f64; 2],
+    /// Fraction of samples after first contact in which each tip touches [-].
+    pub tip_duty: Vec<f64>,
+    /// Coefficient of variation of each effector's total normal force while touching [-].
+    pub normal_force_cv: [f64; 2],
+    /// Funnel clamp events of each arm's controller (PPASMC; 0 for SMC) [-].
+    pub clamp_events: [f64; 2],
+    /// Peak |command| per controlled coordinate of arm 1 over the window [N m, N].
+    pub peak_command: [f64; 8],
+    /// Total variation sum |dQ| of arm 1's joint 1-4 commands over the window [N m].
+    pub command_variation: [f64; 4],
+    /// Target |omega| at the end [deg/s].
+    pub final_omega: f64,
+    /// Target world omega at the end [deg/s].
+    pub final_omega_vec: [f64; 3],
+    /// Transverse rate sqrt(omega_x^2 + omega_z^2) at the end [deg/s] (nutation).
+    pub final_nutation: f64,
+    /// The window used for rows 5 and 6 [s].
+    pub window: [f64; 2],
+}
+
+fn col<'a>(r: &'a Recorder, name: &str) -> &'a [f64] {
+    r.column(name).unwrap_or_else(|| panic!("recorder has channel {name}"))
+}
+
+fn mean(x: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for v in x {
+        s += v;
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        s / n as f64
+    }
+}
+
+/// Computes the summary; `window` is the metric window [s] for tracking errors and tip
+/// distances (the paper's 400-500 s; clipped to the run).
+pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
+    let t = col(r, "t");
+    let n = t.len();
+    let tend = t.last().copied().unwrap_or(0.0);
+    let window = if window[0] < tend { [window[0], window[1].min(tend)] } else { [0.8 * tend, tend] };
+    let in_win: Vec<usize> = (0..n).filter(|&i| t[i] >= window[0] && t[i] <= window[1]).collect();
+    let n_tips = (0..).take_while(|k| r.index(&format!("tip{}_gap", k + 1)).is_some()).count();
+    let gaps: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_gap", k + 1))).collect();
+    let tip_fn: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_Fn", k + 1))).collect();
+    let touching = |k: usize, i: usize| gaps[k][i] < 0.0;
+    let first = (0..n).find(|&i| (0..n_tips).any(|k| touching(k, i)));
+    let first_contact = first.map(|i| t[i]).unwrap_or(f64::NAN);
+    let after: Vec<usize> = match first {
+        Some(f) => (f..n).collect(),
+        None => Vec::new(),
+    };
+    // row 1: slope of omega_y after first contact
+    let wy = col(r, "omega_y");
+    let slope = {
+        let m = after.len() as f64;
+        if m < 2.0 {
+            f64::NAN
+        } else {
+            let tm = mean(after.iter().map(|&i| t[i]));
+            let ym = mean(after.iter().map(|&i| wy[i]));
+            let num: f64 = after.iter().map(|&i| (t[i] - tm) * (wy[i] - ym)).sum();
+            let den: f64 = after.iter().map(|&i| (t[i] - tm).powi(2)).sum();
+            num / den
+        }
+    };
+    // row 2: displacement range
+    let pos: Vec<&[f64]> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect();
+    let disp: Vec<f64> = (0..n)
+        .map(|i| {
+            ((pos[0][i] - pos[0][0]).powi(2) + (pos[1][i] - pos[1][0]).powi(2) + (pos[2][i] - pos[2][0]).powi(2)).sqrt()
+        })
+        .collect();
+    let range = |x: &mut dyn Iterator<Item = f64>| {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in x {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        if hi >= lo {
+            hi - lo
+        } else {
+            f64::NAN
+        }
+    };
+    let displacement_range = range(&mut disp.iter().copied());
+    let displacement_range_axes = std::array::from_fn(|a| range(&mut pos[a].iter().copied()));
+    // rows 3, 4: in-contact means
+    let arm_touch = |a: usize, i: usize| (3 * a..3 * a + 3).any(|k| touching(k, i));
+    let mut normal_force_in_contact = [[f64::NAN; 3]; 2];
+    let mut normal_force_mean = [f64::NAN; 2];
+    let mut contact_duty = [f64::NAN; 2];
+    let mut normal_force_cv = [f64::NAN; 2];
+    for a in 0..2 {
+        let idx: Vec<usize> = after.iter().copied().filter(|&i| arm_touch(a, i)).collect();
+        for (d, ax) in ["x", "y", "z"].iter().enumerate() {
+            let c = col(r, &format!("arm{}_Fn_{ax}", a + 1));
+            normal_force_in_contact[a][d] = mean(idx.iter().map(|&i| c[i]));
+        }
+        let tips_fn = |i: usize| (3 * a..3 * a + 3).map(|k| tip_fn[k][i]).sum::<f64>();
+        normal_force_mean[a] = mean(after.iter().map(|&i| tips_fn(i)));
+        contact_duty[a] = if after.is_empty() { f64::NAN } else { idx.len() as f64 / after.len() as f64 };
+        let m = mean(idx.iter().map(|&i| tips_fn(i)));
+        let var = mean(idx.iter().map(|&i| (tips_fn(i) - m).powi(2)));
+        normal_force_cv[a] = var.sqrt() / m;
+    }
+    let any: Vec<usize> = after.iter().copied().filter(|&i| (0..n_tips).any(|k| touching(k, i))).collect();
+    let mean_of = |name: &str, idx: &[usize]| {
+        let c = col(r, name);
+        mean(idx.iter().map(|&i| c[i]))
+    };
+    let mean_abs_of = |name: &str, idx: &[usize]| {
+        let c = col(r, name);
+        mean(idx.iter().map(|&i| c[i].abs()))
+    };
+    let force_in_contact = std::array::from_fn(|d| mean_of(["force_x", "force_y", "force_z"][d], &any));
+    let torque_in_contact = std::array::from_fn(|d| mean_of(["torque_x", "torque_y", "torque_z"][d], &any));
+    // rows 5, 6 over the window
+    let joint_error_mean_deg = std::array::from_fn(|k| mean_abs_of(&format!("arm1_e{}", k + 1), &in_win).to_degrees());
+    let xc_error_mean = std::array::from_fn(|a| mean_abs_of(&format!("arm{}_e_xc", a + 1), &in_win));
+    let xc_error_peak = std::array::from_fn(|a| {
+        let c = col(r, &format!("arm{}_e_xc", a + 1));
+        in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
+    });
+    let tip_distance_range = mean((0..n_tips).map(|k| {
+        let c = col(r, &format!("tip{}_center_distance", k + 1));
+        range(&mut in_win.iter().map(|&i| c[i]))
+    }));
+    let tip_duty = (0..n_tips)
+        .map(|k| {
+            if after.is_empty() {
+                f64::NAN
+            } else {
+                after.iter().filter(|&&i| touching(k, i)).count() as f64 / after.len() as f64
+            }
+        })
+        .collect();
+    let clamp_events =
+        std::array::from_fn(|a| col(r, &format!("arm{}_clamp_events", a + 1)).last().copied().unwrap_or(0.0));
+    let qname = |k: usize| if k < 7 { format!("arm1_Q{}", k + 1) } else { "arm1_Q_xc".to_string() };
+    let peak_command = std::array::from_fn(|k| {
+        let c = col(r, &qname(k));
+        in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
+    });
+    let command_variation = std::array::from_fn(|k| {
+        let c = col(r, &qname(k));
+        in_win.windows(2).map(|w| (c[w[1]] - c[w[0]]).abs()).sum()
+    });
+    let w_end = [col(r, "omega_x")[n - 1], wy[n - 1], col(r, "omega_z")[n - 1]];
+    Summary {
+        duration: tend,
+        first_contact,
+        angular_acceleration_y: slope,
+        displacement_range,
+        displacement_range_axes,
+        normal_force_in_contact,
+        normal_force_mean,
+        force_in_contact,
+        torque_in_contact,
+        joint_error_mean_deg,
+        xc_error_mean,
+        xc_error_peak,
+        tip_distance_range,
+        contact_duty,
+        tip_duty,
+        normal_force_cv,
+        clamp_events,
+        peak_command,
+        command_variation,
+        final_omega: (w_end[0] * w_end[0] + w_end[1] * w_end[1] + w_end[2] * w_end[2]).sqrt(),
+        final_omega_vec: w_end,
+        final_nutation: (w_end[0] * w_end[0] + w_end[2] * w_end[2]).sqrt(),
+        window,
+    }
+}

@@ -1,0 +1,759 @@
+//! The detumbling simulation (paper Sec. 4, Fig. 9): references and impedance, the arm
+//! controllers at their own rate with a zero-order hold, the robot's reduced dynamics and the
+//! target's with frictional tip contact, a fixed-step integrator, finite-value guards, records.
+//!
+//! One plant step reads like MuJoCo's `mj_step`:
+//! [`Simulation::step`] = guards -> (control update when due) -> integrator stages, each stage
+//! = kinematics -> contact -> base hold -> dynamics -> rates.
+
+pub mod scenario;
+pub mod record;
+pub mod metrics;
+
+pub use scenario::{ControllerKind, IntegratorKind, Scenario};
+
+use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
+use crate::control::impedance::{drive_reference, Impedance};
+use crate::control::reference::{Quintic, WristFollowing};
+use crate::control::{JointController, Ppasmc, Smc};
+use crate::dynamics::{aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_forward_dynamics, Data};
+use crate::error::{Error, Result};
+use crate::math::so3::{matrix_to_quat, quat_log, quat_to_matrix};
+use crate::math::{Force, Mat3, Vec3};
+use crate::model::Joint;
+use crate::robot::ik::{solve_dls, IkGoal};
+use crate::robot::Robot;
+use crate::target::Target;
+use record::Recorder;
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A state or force became NaN or infinite.
+    #[error("simulation diverged at t = {t:.4} s: {quantity}[{index}] = {value}")]
+    NonFinite {
+        /// Which quantity (`robot.q`, `robot.v`, `target.q`, `target.v`, `robot.command`).
+        quantity: &'static str,
+        /// Index of the first bad entry.
+        index: usize,
+        /// Simulated time [s].
+        t: f64,
+        /// The bad value.
+        value: f64,
+    },
+    /// The dynamics failed (singular mass matrix).
+    #[error("dynamics failed at t = {t:.4} s: {source}")]
+    Dynamics {
+        /// Simulated time [s].
+        t: f64,
+        /// The underlying error.
+        source: Error,
+    },
+}
+
+/// Per-arm control state.
+struct ArmControl {
+    controller: Box<dyn JointController + Send>,
+    impedance: Impedance,
+    force_filtered: f64,
+    wrist: WristFollowing,
+    hold: [f64; 8],
+    /// joint-1..4 change per metre of axial adjustment (undeformable effector)
+    arm_per_metre: [f64; 4],
+    /// held commands (7 joints, x_c) [N m, N]
+    command: [f64; 8],
+    /// current references (x, x_dot, x_ddot)
+    reference: [(f64, f64, f64); 8],
+    /// errors and rates at the last control update
+    error: [f64; 8],
+    /// slopes dQ/de and dQ/de_dot of the last continuous update
+    slope_e: [f64; 8],
+    slope_edot: [f64; 8],
+    face_sign: f64,
+}
+
+/// A running simulation: immutable models, caller-visible state, preallocated workspaces.
+pub struct Simulation {
+    /// The scenario it runs.
+    pub scenario: Scenario,
+    /// The robot.
+    pub robot: Robot,
+    /// The target.
+    pub target: Target,
+    /// Contact model (tips and target boxes).
+    pub contact: ContactModel,
+    /// Simulated time [s].
+    pub t: f64,
+    /// Robot reduced configuration.
+    pub q: Vec<f64>,
+    /// Robot reduced velocity.
+    pub v: Vec<f64>,
+    /// Target configuration `[x y z qw qx qy qz]`.
+    pub qt: [f64; 7],
+    /// Target velocity `[omega_body; v_body]`.
+    pub vt: [f64; 6],
+    /// Contact history.
+    pub memory: ContactMemory,
+    /// Contact records of the state at the start of the current step.
+    pub records: Vec<ContactRecord>,
+    /// Contact wrench on the target at the start of the current step (world, about origin).
+    pub target_wrench: Force,
+    /// Plant steps taken.
+    pub steps: u64,
+    arms: Vec<ArmControl>,
+    base_hold: (Vec3, Mat3),
+    rdata: Data,
+    tdata: Data,
+    q_tree: Vec<f64>,
+    v_tree: Vec<f64>,
+    tau: Vec<f64>,
+    f_robot: Vec<Force>,
+    stage_records: Vec<ContactRecord>,
+    // integrator stage storage: (q, v, qt, vt) and their rates
+    xq: Vec<f64>,
+    xv: Vec<f64>,
+    xqt: [f64; 7],
+    xvt: [f64; 6],
+    kq: [Vec<f64>; 4],
+    kv: [Vec<f64>; 4],
+    kqt: [[f64; 7]; 4],
+    kvt: [[f64; 6]; 4],
+    control_every: u64,
+    record_every: u64,
+    xc_schedule: Quintic,
+}
+
+fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(SimError::NonFinite { quantity, index, t, value: x[index] }),
+        None => Ok(()),
+    }
+}
+
+impl Simulation {
+    /// Builds everything from a scenario: validates it, builds the models, places the arms at
+    /// the pre-contact pose by IK from Table 3's configuration, and sets up the controllers with
+    /// the model's mass-matrix diagonal as the initial estimates.
+    pub fn new(scenario: Scenario) -> Result<Self> {
+        scenario.validate()?;
+        let robot = scenario.robot.build()?;
+        let target = scenario.target.build()?;
+        let eff = robot.effector.clone();
+        let model = &robot.model;
+        let red = model.reduction();
+        let mut rdata = Data::new(model);
+        let tdata = Data::new(&target.model);
+
+        // contact model: three tips per arm against the target's boxes
+        let mut tips = Vec::new();
+        for arm in &robot.arms {
+            for &f in &arm.fingers {
+                tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
+            }
+        }
+        let mut boxes = vec![TargetBox { center: Vec3::zeros(), half: target.half_size }];
+        boxes.extend(target.panel_boxes.iter().map(|&(c, h)| TargetBox { center: c, half: h }));
+        let contact = ContactModel::new(scenario.contact, tips, boxes)?;
+
+        // pre-contact placement: palm on the face normal, hand axis into the face
+        let plan = scenario.effector;
+        let xc0 = if plan.deformable { plan.xc_initial } else { plan.xc_desired };
+        let q0 = crate::robot::adjust::TABLE3_Q0_DEG.map(f64::to_radians);
+        let mut q = robot.configuration([q0, q0], [xc0, xc0]);
+        let world_from_target0 = {
+            let mut d = Data::new(&target.model);
+            forward_kinematics(&target.model, &mut d, &target.q0, None, None);
+            d.world_from_body[0]
+        };
+        let mut q_tree = vec![0.0; model.nq()];
+        for (a, arm) in robot.arms.iter().enumerate() {
+            let s = if a == 0 { 1.0 } else { -1.0 };
+            let n_face = world_from_target0.rot * Vec3::new(0.0, s, 0.0);
+            let face_center = world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0));
+            let reach = eff.axial_reach(plan.xc_desired) + eff.tip_radius + plan.standoff;
+            red.expand_q(&q, &mut q_tree);
+            forward_kinematics(model, &mut rdata, &q_tree, None, None);
+            let r_now = data_rot(&rdata, arm.palm);
+            let x_now: Vec3 = r_now.column(0).into_owned();
+            let goal_rot = rotation_between(&x_now, &(-n_face)) * r_now;
+            let goal = IkGoal {
+                body: arm.palm,
+                point_body: Vec3::zeros(),
+                position: face_center + n_face * reach,
+                rotation: Some(goal_rot),
+                rotation_weight: 1.0,
+            };
+            let rep = solve_dls(model, &mut rdata, &mut q, &arm.coords[..7], &arm.dofs[..7], &goal, 1e-3, 1e-10, 500)?;
+            if rep.position_error > 1e-6 || rep.rotation_error > 1e-6 {
+                return Err(Error::InvalidParameter {
+                    field: format!("initial placement of arm {}", a + 1),
+                    reason: format!(
+                        "unreachable: position error {:.2e} m, orientation error {:.2e} rad",
+                        rep.position_error, rep.rotation_error
+                    ),
+                });
+            }
+        }
+        let v = vec![0.0; red.nv()];
+
+        // model estimates: each DOF's apparent inertia 1/(M_r^-1)_kk (or the diagonal of M_r) at
+        // the initial state
+        reduced_dynamics(model, &mut rdata, &q, &v, None);
+        let m_inv = rdata.mass_matrix_r.clone().try_inverse().ok_or(Error::NotPositiveDefinite {
+            what: "initial mass matrix",
+            index: 0,
+            pivot: 0.0,
+        })?;
+        red.expand_q(&q, &mut q_tree);
+        forward_kinematics(model, &mut rdata, &q_tree, None, None);
+        let ctl = &scenario.control;
+        let mut arms = Vec::new();
+        for (a, arm) in robot.arms.iter().enumerate() {
+            let beta: Vec<f64> = match ctl.beta_estimate {
+                scenario::BetaEstimate::Apparent => arm.dofs.iter().map(|&k| 1.0 / m_inv[(k, k)]).collect(),
+                scenario::BetaEstimate::Diagonal => arm.dofs.iter().map(|&k| rdata.mass_matrix_r[(k, k)]).collect(),
+            };
+            let prefix = format!("control (arm {})", a + 1);
+            let controller: Box<dyn JointController + Send> = match ctl.kind {
+                ControllerKind::Smc => {
+                    let mut g = vec![ctl.smc_arm; 7];
+                    g.push(ctl.smc_claw);
+                    Box::new(Smc::new(g, beta, &prefix)?)
+                }
+                ControllerKind::Ppasmc => {
+                    let mut g = vec![ctl.ppasmc_arm; 7];
+                    g.push(ctl.ppasmc_claw);
+                    let mut b = vec![ctl.boundary_arm; 7];
+                    b.push(ctl.boundary_claw);
+                    let c = Ppasmc::new(g, b, ctl.funnel, beta, &prefix)?;
+                    c.check_initial(0.0, &[0.0; 8], &prefix)?;
+                    Box::new(c)
+                }
+            };
+            let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
+            let s = if a == 0 { 1.0 } else { -1.0 };
+            let wrist = WristFollowing {
+                mode: ctl.following,
+                world_from_link4: data_rot(&rdata, arm.joint_bodies[3]),
+                world_from_hand0: data_rot(&rdata, arm.palm),
+                n0: world_from_target0.rot * Vec3::new(0.0, s, 0.0),
+                q0: [hold[4], hold[5], hold[6]],
+                axis_signs: wrist_axis_signs(model, arm)?,
+            };
+            // undeformable effector: joints 1-4 move the palm along the hand axis
+            let mut jp = nalgebra::DMatrix::zeros(3, model.nv());
+            point_jacobian(model, &rdata, arm.palm, &Vec3::zeros(), &mut jp);
+            let axis: Vec3 = data_rot(&rdata, arm.palm).column(0).into_owned();
+            let cols: Vec<usize> = (0..4).map(|k| model.v_index(arm.joint_bodies[k])).collect();
+            let j = nalgebra::Matrix3x4::from_fn(|r, c| jp[(r, cols[c])]);
+            let jjt = j * j.transpose() + Mat3::identity() * 1e-9;
+            let dq = j.transpose() * jjt.try_inverse().unwrap_or_else(Mat3::zeros) * axis;
+            arms.push(ArmControl {
+                controller,
+                impedance: Impedance::new(scenario.impedance),
+                force_filtered: 0.0,
+                wrist,
+                hold,
+                arm_per_metre: [dq[0], dq[1], dq[2], dq[3]],
+                command: [0.0; 8],
+                reference: hold.map(|x| (x, 0.0, 0.0)),
+                error: [0.0; 8],
+                slope_e: [0.0; 8],
+                slope_edot: [0.0; 8],
+                face_sign: s,
+            });
+        }
+        let base_hold = (Vec3::new(q[0], q[1], q[2]), quat_to_matrix(&q[3..7]));
+        let (nq, nv) = (red.nq(), red.nv());
+        let n_tips = contact.tips.len();
+        let control_every = (ctl.dt / scenario.dt).round() as u64;
+        let record_every = (scenario.record_dt / ctl.dt).round() as u64;
+        let xc_schedule = Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: xc0, x1: plan.xc_desired };
+        Ok(Simulation {
+            t: 0.0,
+            qt: target.q0,
+            vt: target.v0,
+            memory: ContactMemory::new(n_tips),
+            records: vec![ContactRecord::default(); n_tips],
+            target_wrench: Force::ZERO,
+            steps: 0,
+            arms,
+            base_hold,
+            tdata,
+            q_tree,
+            v_tree: vec![0.0; model.nv()],
+            tau: vec![0.0; nv],
+            f_robot: vec![Force::ZERO; model.nb()],
+            stage_records: vec![ContactRecord::default(); n_tips],
+            xq: vec![0.0; nq],
+            xv: vec![0.0; nv],
+            xqt: [0.0; 7],
+            xvt: [0.0; 6],
+            kq: std::array::from_fn(|_| vec![0.0; nq]),
+            kv: std::array::from_fn(|_| vec![0.0; nv]),
+            kqt: [[0.0; 7]; 4],
+            kvt: [[0.0; 6]; 4],
+            control_every,
+            record_every,
+            xc_schedule,
+            rdata,
+            q,
+            v,
+            scenario,
+            robot,
+            target,
+            contact,
+        })
+    }
+
+    /// Number of control updates between two records.
+    pub fn record_every(&self) -> u64 {
+        self.record_every
+    }
+
+    /// Whether the current step starts a control period.
+    pub fn control_due(&self) -> bool {
+        self.steps.is_multiple_of(self.control_every)
+    }
+
+    /// Kinematics -> contact -> actuation at state `(q, v, qt, vt)` (the current state, or the
+    /// integrator's stage state): fills `f_robot`, `tau` and returns the contact wrench on the
+    /// target; writes the contact records into `records` when `records_out`.
+    fn forces(&mut self, use_stage_state: bool, records_out: bool) -> Force {
+        let model = &self.robot.model;
+        let red = model.reduction();
+        let (q, v, qt, vt) = if use_stage_state {
+            (&self.xq, &self.xv, &self.xqt, &self.xvt)
+        } else {
+            (&self.q, &self.v, &self.qt, &self.vt)
+        };
+        // kinematics of both bodies
+        red.expand_q(q, &mut self.q_tree);
+        red.expand_v(q, v, &mut self.v_tree);
+        forward_kinematics(model, &mut self.rdata, &self.q_tree, Some(&self.v_tree), None);
+        forward_kinematics(&self.target.model, &mut self.tdata, qt, Some(vt), None);
+        // contact
+        self.f_robot.iter_mut().for_each(|f| *f = Force::ZERO);
+        let mut f_target = Force::ZERO;
+        let recs = if records_out { &mut self.records } else { &mut self.stage_records };
+        self.contact.evaluate(
+            &self.rdata.world_from_body,
+            &self.rdata.v,
+            &self.tdata.world_from_body[0],
+            &self.tdata.v[0],
+            &self.memory,
+            recs,
+            &mut self.f_robot,
+            &mut f_target,
+        );
+        if records_out {
+            self.target_wrench = f_target;
+        }
+        // actuation: held arm commands, drive end stops, and the base hold wrench
+        self.tau.iter_mut().for_each(|x| *x = 0.0);
+        let eff = &self.robot.effector;
+        for (arm, idx) in self.arms.iter().zip(&self.robot.arms) {
+            for k in 0..8 {
+                self.tau[idx.dofs[k]] = arm.command[k];
+            }
+            let (x, xd) = (q[idx.coords[7]], v[idx.dofs[7]]);
+            self.tau[idx.dofs[7]] += end_stop(x, xd, eff.xc_min, eff.xc_max);
+        }
+        if self.scenario.base.hold {
+            let b = &self.scenario.base;
+            let base = &model.bodies()[0];
+            let (m, i_c) = (base.inertia.mass, base.inertia.inertia_com());
+            let r = quat_to_matrix(&q[3..7]);
+            let (w2, c) = (b.omega_n * b.omega_n, 2.0 * b.zeta * b.omega_n);
+            let e_p = self.base_hold.0 - Vec3::new(q[0], q[1], q[2]);
+            let e_r = quat_log(&matrix_to_quat(&(self.base_hold.1 * r.transpose())));
+            let w_body = Vec3::new(v[0], v[1], v[2]);
+            let v_body = Vec3::new(v[3], v[4], v[5]);
+            // world-frame PD, applied as a body-frame wrench (the free joint's generalized force)
+            let f_world = (e_p * w2 - r * v_body * c) * m;
+            let n_body = i_c * (r.transpose() * e_r * w2 - w_body * c);
+            let f_body = r.transpose() * f_world;
+            self.tau[..3].copy_from_slice(n_body.as_slice());
+            self.tau[3..6].copy_from_slice(f_body.as_slice());
+        }
+        f_target
+    }
+
+    /// Evaluates the rates at state `(q, v, qt, vt)` into stage `s`: forces, then dynamics.
+    fn rates(&mut self, s: usize, use_stage_state: bool, records_out: bool) -> std::result::Result<(), SimError> {
+        let f_target = self.forces(use_stage_state, records_out);
+        let model = &self.robot.model;
+        let (q, v, qt, vt) = if use_stage_state {
+            (&self.xq, &self.xv, &self.xqt, &self.xvt)
+        } else {
+            (&self.q, &self.v, &self.qt, &self.vt)
+        };
+        let t = self.t;
+        let a = reduced_forward_dynamics(model, &mut self.rdata, q, v, &self.tau, Some(&self.f_robot))
+            .map_err(|source| SimError::Dynamics { t, source })?;
+        self.kv[s].copy_from_slice(a.as_slice());
+        let at = aba(&self.target.model, &mut self.tdata, qt, vt, &[0.0; 6], Some(std::slice::from_ref(&f_target)));
+        self.kvt[s].copy_from_slice(at.as_slice());
+        // configuration rates: the base is a free joint, every other reduced coordinate 1-DOF
+        Joint::Free.configuration_rate(&q[..7], &v[..6], &mut self.kq[s][..7]);
+        self.kq[s][7..].copy_from_slice(&v[6..]);
+        Joint::Free.configuration_rate(qt, vt, &mut self.kqt[s]);
+        Ok(())
+    }
+
+    /// Control update at the start of a period: impedance, references, controllers. With
+    /// `continuous`, the controllers are linearized (commands and slopes) for the implicit
+    /// step instead of advanced, and `dt` is the plant step.
+    fn control(&mut self, continuous: bool) {
+        let dt = if continuous { self.scenario.dt } else { self.scenario.control.dt };
+        let t = self.t;
+        let eff = &self.robot.effector;
+        let tau_f = self.scenario.control.force_filter;
+        let plan = self.scenario.effector;
+        let wt = &self.tdata.world_from_body[0];
+        let omega_w = wt.rot * Vec3::new(self.vt[0], self.vt[1], self.vt[2]);
+        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
+            // measured total normal force of this effector, filtered
+            let fp: f64 = self.records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum();
+            arm.force_filtered = if tau_f > 0.0 {
+                arm.force_filtered + (1.0 - (-dt / tau_f).exp()) * (fp - arm.force_filtered)
+            } else {
+                fp
+            };
+            arm.impedance.update(arm.force_filtered, dt);
+            let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
+            // references: joints 1-4 held (or moved along the axis), wrist following, drive
+            for k in 0..4 {
+                arm.reference[k] = if plan.deformable {
+                    (arm.hold[k], 0.0, 0.0)
+                } else {
+                    let g = arm.arm_per_metre[k];
+                    (arm.hold[k] + g * adj.0, g * adj.1, g * adj.2)
+                };
+            }
+            let n = wt.rot * Vec3::new(0.0, arm.face_sign, 0.0);
+            let nd = omega_w.cross(&n);
+            let ndd = omega_w.cross(&nd);
+            let w = arm.wrist.eval(&n, &nd, &ndd);
+            arm.reference[4..7].copy_from_slice(&w);
+            arm.reference[7] = if plan.deformable {
+                drive_reference(eff, self.xc_schedule.eval(t), adj).0
+            } else {
+                (plan.xc_desired, 0.0, 0.0)
+            };
+            let mut e = [0.0; 8];
+            let mut ed = [0.0; 8];
+            let mut xrdd = [0.0; 8];
+            for k in 0..8 {
+                let (r, rd, rdd) = arm.reference[k];
+                e[k] = r - self.q[idx.coords[k]];
+                ed[k] = rd - self.v[idx.dofs[k]];
+                xrdd[k] = rdd;
+            }
+            arm.error = e;
+            if continuous {
+                arm.controller.linearize(t, &e, &ed, &xrdd, &mut arm.command, &mut arm.slope_e, &mut arm.slope_edot);
+            } else {
+                arm.controller.update(t, dt, &e, &ed, &xrdd, &mut arm.command);
+            }
+        }
+    }
+
+    /// One plant step: guards, control update when due, integration, memory update.
+    pub fn step(&mut self) -> std::result::Result<(), SimError> {
+        self.step_recording(None)
+    }
+
+    /// [`Simulation::step`], pushing the state at the start of the step (after its control
+    /// update) into `recorder` if one is given.
+    pub fn step_recording(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+        let t = self.t;
+        finite("robot.q", &self.q, t)?;
+        finite("robot.v", &self.v, t)?;
+        finite("target.q", &self.qt, t)?;
+        finite("target.v", &self.vt, t)?;
+        let dt = self.scenario.dt;
+        if self.scenario.integrator == IntegratorKind::LinearlyImplicit {
+            self.step_implicit(recorder)?;
+        } else {
+            // stage 1 at the current state also yields the step's contact records
+            self.rates(0, false, true)?;
+            if self.control_due() {
+                self.control(false);
+                for a in &self.arms {
+                    finite("robot.command", &a.command, t)?;
+                }
+                // the new commands change the stage-1 rates
+                self.rates(0, false, true)?;
+            }
+            if let Some(r) = recorder {
+                r.push(self);
+            }
+        }
+        match self.scenario.integrator {
+            IntegratorKind::LinearlyImplicit => {}
+            IntegratorKind::SemiImplicitEuler => {
+                for k in 0..self.v.len() {
+                    self.v[k] += dt * self.kv[0][k];
+                }
+                for k in 0..6 {
+                    self.vt[k] += dt * self.kvt[0][k];
+                }
+                Joint::Free.configuration_rate(&self.q[..7], &self.v[..6], &mut self.kq[0][..7]);
+                // reduced coordinate k >= 7 is 1-DOF with velocity index k - 1
+                for k in 7..self.q.len() {
+                    self.q[k] += dt * self.v[k - 1];
+                }
+                for k in 0..7 {
+                    self.q[k] += dt * self.kq[0][k];
+                }
+                let mut qtd = [0.0; 7];
+                Joint::Free.configuration_rate(&self.qt, &self.vt, &mut qtd);
+                for k in 0..7 {
+                    self.qt[k] += dt * qtd[k];
+                }
+            }
+            IntegratorKind::Rk4 => {
+                const C: [f64; 3] = [0.5, 0.5, 1.0];
+                for s in 1..4 {
+                    let h = C[s - 1] * dt;
+                    for k in 0..self.q.len() {
+                        self.xq[k] = self.q[k] + h * self.kq[s - 1][k];
+                    }
+                    for k in 0..self.v.len() {
+                        self.xv[k] = self.v[k] + h * self.kv[s - 1][k];
+                    }
+                    for k in 0..7 {
+                        self.xqt[k] = self.qt[k] + h * self.kqt[s - 1][k];
+                    }
+                    for k in 0..6 {
+                        self.xvt[k] = self.vt[k] + h * self.kvt[s - 1][k];
+                    }
+                    self.rates(s, true, false)?;
+                }
+                let w = dt / 6.0;
+                for k in 0..self.q.len() {
+                    self.q[k] += w * (self.kq[0][k] + 2.0 * self.kq[1][k] + 2.0 * self.kq[2][k] + self.kq[3][k]);
+                }
+                for k in 0..self.v.len() {
+                    self.v[k] += w * (self.kv[0][k] + 2.0 * self.kv[1][k] + 2.0 * self.kv[2][k] + self.kv[3][k]);
+                }
+                for k in 0..7 {
+                    self.qt[k] += w * (self.kqt[0][k] + 2.0 * self.kqt[1][k] + 2.0 * self.kqt[2][k] + self.kqt[3][k]);
+                }
+                for k in 0..6 {
+                    self.vt[k] += w * (self.kvt[0][k] + 2.0 * self.kvt[1][k] + 2.0 * self.kvt[2][k] + self.kvt[3][k]);
+                }
+            }
+        }
+        normalize4(&mut self.q[3..7]);
+        normalize4(&mut self.qt[3..7]);
+        self.contact.advance_memory(&self.records, &mut self.memory, dt);
+        self.steps += 1;
+        self.t = self.steps as f64 * dt;
+        Ok(())
+    }
+
+    /// Runs to the scenario's end (or its stop rule), recording every `record_dt` into
+    /// `recorder` and calling `progress(t)` at each record. On divergence the recorder keeps
+    /// everything up to the failure and the error is returned.
+    pub fn run(
+        &mut self,
+        recorder: &mut Recorder,
+        mut progress: impl FnMut(f64),
+    ) -> std::result::Result<StopReason, SimError> {
+        let total = (self.scenario.duration / self.scenario.dt).round() as u64;
+        let per_record = self.control_every * self.record_every;
+        while self.steps < total {
+            if self.steps.is_multiple_of(per_record) {
+                self.step_recording(Some(recorder))?;
+                progress(self.t);
+                if let Some(w) = self.scenario.stop_omega_deg {
+                    if self.target_omega_world().norm().to_degrees() < w {
+                        return Ok(StopReason::Detumbled);
+                    }
+                }
+            } else {
+                self.step()?;
+            }
+        }
+        Ok(StopReason::Duration)
+    }
+
+    /// One linearly implicit Euler step with the controllers evaluated continuously:
+    /// `(M + dt D + dt^2 K) dv = dt (Q + tau - h - dt K v)`, where `K = dQ/de` and
+    /// `D = dQ/de_dot` are the controllers' slopes (the stiff feedback is implicit, contact and
+    /// base hold explicit), then `q += dt v_new`; the target steps by semi-implicit Euler.
+    fn step_implicit(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+        let t = self.t;
+        let dt = self.scenario.dt;
+        let f_target = self.forces(false, true);
+        self.control(true);
+        for a in &self.arms {
+            finite("robot.command", &a.command, t)?;
+        }
+        // the new commands replace the held ones in tau (end stops kept)
+        let eff = &self.robot.effector;
+        for (arm, idx) in self.arms.iter().zip(&self.robot.arms) {
+            for k in 0..8 {
+                self.tau[idx.dofs[k]] = arm.command[k];
+            }
+            let (x, xd) = (self.q[idx.coords[7]], self.v[idx.dofs[7]]);
+            self.tau[idx.dofs[7]] += end_stop(x, xd, eff.xc_min, eff.xc_max);
+        }
+        if let Some(r) = recorder {
+            r.push(self);
+        }
+        let model = &self.robot.model;
+        reduced_dynamics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
+        // implicit matrix and right-hand side
+        self.rdata.chol_r.copy_from(&self.rdata.mass_matrix_r);
+        for (k, x) in self.xv.iter_mut().enumerate() {
+            *x = dt * (self.tau[k] - self.rdata.bias_r[k]);
+        }
+        for (arm, idx) in self.arms.iter().zip(&self.robot.arms) {
+            for k in 0..8 {
+                let d = idx.dofs[k];
+                self.rdata.chol_r[(d, d)] += dt * arm.slope_edot[k] + dt * dt * arm.slope_e[k];
+                self.xv[d] -= dt * dt * arm.slope_e[k] * self.v[d];
+            }
+        }
+        let tree = model.reduction().dof_tree();
+        crate::dynamics::cholesky::ltdl_in_place(&mut self.rdata.chol_r, tree)
+            .map_err(|source| SimError::Dynamics { t, source })?;
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.rdata.chol_r, tree, &mut self.xv);
+        for k in 0..self.v.len() {
+            self.v[k] += self.xv[k];
+        }
+        // positions with the new velocities: the base on SE(3), the rest additive
+        let mut vb = [0.0; 6];
+        for k in 0..6 {
+            vb[k] = self.v[k] * dt;
+        }
+        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
+        Joint::Free.integrate(&qb, &vb, &mut self.q[..7]);
+        for k in 7..self.q.len() {
+            self.q[k] += dt * self.v[k - 1];
+        }
+        // target: semi-implicit Euler on its own dynamics
+        let at = aba(
+            &self.target.model,
+            &mut self.tdata,
+            &self.qt,
+            &self.vt,
+            &[0.0; 6],
+            Some(std::slice::from_ref(&f_target)),
+        );
+        for k in 0..6 {
+            self.vt[k] += dt * at[k];
+            vb[k] = self.vt[k] * dt;
+        }
+        let qt0 = self.qt;
+        Joint::Free.integrate(&qt0, &vb, &mut self.qt);
+        for a in &mut self.arms {
+            a.controller.advance(dt);
+        }
+        Ok(())
+    }
+
+    /// Target angular velocity, world frame [rad/s].
+    pub fn target_omega_world(&self) -> Vec3 {
+        quat_to_matrix(&self.qt[3..7]) * Vec3::new(self.vt[0], self.vt[1], self.vt[2])
+    }
+
+    /// Robot kinematics data of the last evaluation.
+    pub fn robot_data(&self) -> &Data {
+        &self.rdata
+    }
+
+    /// Target kinematics data of the last evaluation.
+    pub fn target_data(&self) -> &Data {
+        &self.tdata
+    }
+
+    /// Per-arm references `(x, x_dot, x_ddot)` of the 8 controlled coordinates.
+    pub fn references(&self, arm: usize) -> &[(f64, f64, f64); 8] {
+        &self.arms[arm].reference
+    }
+
+    /// Per-arm held commands (7 joint torques [N m], drive force [N]).
+    pub fn commands(&self, arm: usize) -> &[f64; 8] {
+        &self.arms[arm].command
+    }
+
+    /// Per-arm tracking errors at the last control update.
+    pub fn errors(&self, arm: usize) -> &[f64; 8] {
+        &self.arms[arm].error
+    }
+
+    /// Per-arm impedance adjustment [m] and filtered force [N].
+    pub fn impedance(&self, arm: usize) -> (f64, f64) {
+        (self.arms[arm].impedance.dx, self.arms[arm].force_filtered)
+    }
+
+    /// Per-arm controller name and sliding variables.
+    pub fn controller(&self, arm: usize) -> &dyn JointController {
+        self.arms[arm].controller.as_ref()
+    }
+}
+
+/// Why a run ended normally.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The scenario's duration elapsed.
+    Duration,
+    /// The target's |omega| fell below the stop threshold.
+    Detumbled,
+}
+
+/// Signs of the wrist axes against +x, +y, +z; the wrist must be an X-Y-Z Cardan set.
+fn wrist_axis_signs(model: &crate::model::Model, arm: &crate::robot::dual_arm::ArmIndices) -> Result<[f64; 3]> {
+    let mut out = [0.0; 3];
+    for k in 0..3 {
+        let axis = match model.bodies()[arm.joint_bodies[4 + k]].joint {
+            Joint::Revolute { axis } => axis,
+            _ => Vec3::zeros(),
+        };
+        let s = axis[k];
+        if (s.abs() - 1.0).abs() > 1e-12 {
+            return Err(Error::InvalidParameter {
+                field: "robot.arm.wrist_axes".into(),
+                reason: "wrist following needs wrist axes along x, y, z in that order (signs free)".into(),
+            });
+        }
+        out[k] = s.signum();
+    }
+    Ok(out)
+}
+
+/// Drive end stops: a stiff unilateral spring-damper (1e5 N/m, 500 N s/m) beyond the drive's
+/// range, pushing back only [N].
+fn end_stop(x: f64, xd: f64, lo: f64, hi: f64) -> f64 {
+    const K: f64 = 1e5;
+    const C: f64 = 500.0;
+    if x < lo {
+        (K * (lo - x) - C * xd).max(0.0)
+    } else if x > hi {
+        (-K * (x - hi) - C * xd).min(0.0)
+    } else {
+        0.0
+    }
+}
+
+fn data_rot(d: &Data, body: usize) -> Mat3 {
+    d.world_from_body[body].rot
+}
+
+fn normalize4(q: &mut [f64]) {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.iter_mut().for_each(|x| *x /= n);
+}
+
+/// The minimal rotation taking unit vector `a` to unit vector `b`.
+fn rotation_between(a: &Vec3, b: &Vec3) -> Mat3 {
+    let v = a.cross(b);
+    let c = a.dot(b);
+    let vx = crate::math::skew(&v);
+    Mat3::identity() + vx + vx * vx / (1.0 + c)
+}

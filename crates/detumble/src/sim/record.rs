@@ -1,0 +1,168 @@
+//! Time-series recording: named channels with units, kept in memory (columns) and streamed to
+//! CSV as the run goes, so an interrupted run leaves a valid file.
+
+use super::Simulation;
+use crate::math::Vec3;
+use std::io::Write;
+
+/// Columnar time series of a run.
+pub struct Recorder {
+    /// Channel names with units, e.g. `omega_y [deg/s]`.
+    pub names: Vec<String>,
+    /// One column per channel.
+    pub columns: Vec<Vec<f64>>,
+    row: Vec<f64>,
+    line: String,
+    csv: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl Recorder {
+    /// A recorder with the channels of `sim` (2 arms x 8 DOF, 6 tips).
+    pub fn new(sim: &Simulation) -> Self {
+        let mut names: Vec<String> = vec!["t [s]".into()];
+        for a in AXES {
+            names.push(format!("omega_{a} [deg/s]"));
+        }
+        for a in AXES {
+            names.push(format!("target_{a} [m]"));
+        }
+        for a in AXES {
+            names.push(format!("force_{a} [N]"));
+        }
+        for a in AXES {
+            names.push(format!("torque_{a} [N m]"));
+        }
+        names.push("base_attitude_error [rad]".into());
+        for arm in 1..=2 {
+            for k in 1..=7 {
+                names.push(format!("arm{arm}_e{k} [rad]"));
+            }
+            names.push(format!("arm{arm}_e_xc [m]"));
+            for k in 1..=7 {
+                names.push(format!("arm{arm}_Q{k} [N m]"));
+            }
+            names.push(format!("arm{arm}_Q_xc [N]"));
+            names.push(format!("arm{arm}_xc [m]"));
+            names.push(format!("arm{arm}_xc_ref [m]"));
+            names.push(format!("arm{arm}_Fp [N]"));
+            names.push(format!("arm{arm}_dx [m]"));
+            for a in AXES {
+                names.push(format!("arm{arm}_Fn_{a} [N]"));
+            }
+            names.push(format!("arm{arm}_clamp_events [-]"));
+        }
+        let n_tips = sim.contact.tips.len();
+        for k in 1..=n_tips {
+            names.push(format!("tip{k}_gap [m]"));
+            names.push(format!("tip{k}_Fn [N]"));
+            names.push(format!("tip{k}_Ft [N]"));
+            names.push(format!("tip{k}_center_distance [m]"));
+        }
+        let n = names.len();
+        // preallocate for the whole run so recording does not allocate while it runs
+        let samples = (sim.scenario.duration / sim.scenario.record_dt).ceil() as usize + 2;
+        Recorder {
+            names,
+            columns: vec![Vec::with_capacity(samples); n],
+            row: Vec::with_capacity(n),
+            line: String::with_capacity(24 * n),
+            csv: None,
+        }
+    }
+
+    /// Also streams rows to a CSV file at `path` (header first).
+    pub fn with_csv(mut self, path: &std::path::Path) -> std::io::Result<Self> {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(w, "{}", self.names.join(","))?;
+        self.csv = Some(w);
+        Ok(self)
+    }
+
+    /// Index of a channel by name (with or without the unit suffix).
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name || n.split(" [").next() == Some(name))
+    }
+
+    /// A channel's samples.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.index(name).map(|i| self.columns[i].as_slice())
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns[0].len()
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.columns[0].is_empty()
+    }
+
+    /// Appends the current state of `sim`.
+    pub fn push(&mut self, sim: &Simulation) {
+        let r = &mut self.row;
+        r.clear();
+        r.push(sim.t);
+        let w = sim.target_omega_world();
+        r.extend(w.iter().map(|x| x.to_degrees()));
+        r.extend_from_slice(&sim.qt[..3]);
+        let f = sim.target_wrench;
+        r.extend_from_slice(f.lin.as_slice());
+        // torque about the target's centre of mass
+        let td = sim.target_data();
+        let com = td.world_from_body[0].act_point(&sim.target.inertia().com());
+        let torque = f.ang - com.cross(&f.lin);
+        r.extend_from_slice(torque.as_slice());
+        let rq = crate::math::so3::quat_to_matrix(&sim.q[3..7]);
+        r.push(((rq.trace() - 1.0) * 0.5).clamp(-1.0, 1.0).acos());
+        for arm in 0..2 {
+            r.extend_from_slice(sim.errors(arm));
+            r.extend_from_slice(sim.commands(arm));
+            r.push(sim.q[sim.robot.arms[arm].coords[7]]);
+            r.push(sim.references(arm)[7].0);
+            let (dx, fp) = sim.impedance(arm);
+            r.push(fp);
+            r.push(dx);
+            let fnv: Vec3 = sim.records[3 * arm..3 * arm + 3].iter().map(|c| c.normal * c.normal_force).sum();
+            r.extend_from_slice(fnv.as_slice());
+            r.push(sim.controller(arm).clamp_events() as f64);
+        }
+        let wt = td.world_from_body[0];
+        let rd = sim.robot_data();
+        for (k, (c, tip)) in sim.records.iter().zip(&sim.contact.tips).enumerate() {
+            r.push(c.gap);
+            r.push(c.normal_force);
+            r.push(c.friction_force.norm());
+            let s = if k < 3 { 1.0 } else { -1.0 };
+            let face_center = wt.act_point(&Vec3::new(0.0, s * sim.target.half_size.y, 0.0));
+            let p = rd.world_from_body[tip.body].act_point(&tip.center_body);
+            r.push((p - face_center).norm());
+        }
+        for (col, x) in self.columns.iter_mut().zip(r.iter()) {
+            col.push(*x);
+        }
+        if let Some(w) = &mut self.csv {
+            let line = &mut self.line;
+            line.clear();
+            for (k, x) in r.iter().enumerate() {
+                if k > 0 {
+                    line.push(',');
+                }
+                use std::fmt::Write as _;
+                let _ = write!(line, "{x}");
+            }
+            line.push('\n');
+            let _ = w.write_all(line.as_bytes());
+        }
+    }
+
+    /// Flushes the CSV stream.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        match &mut self.csv {
+            Some(w) => w.flush(),
+            None => Ok(()),
+        }
+    }
+}
