@@ -21,9 +21,10 @@ pub struct Data {
     pub f: Vec<Force>,
     /// Joint torques from RNEA [N m or N], length `nv`.
     pub tau: DVector<f64>,
-    /// Composite rigid-body inertia of each subtree, world coordinates; computed by CRBA.
+    /// Composite rigid-body inertia of each subtree, world-aligned axes about the body's
+    /// origin; computed by CRBA.
     pub ic: Vec<SpatialInertia>,
-    /// Motion-subspace column of each DOF in world coordinates (about the world origin);
+    /// Motion-subspace column of each DOF in world-aligned axes about its body's origin;
     /// computed by CRBA.
     pub s_world: Vec<Motion>,
     /// Joint-space mass matrix `M(q)`, full symmetric, `nv x nv`; computed by CRBA.

@@ -81,6 +81,25 @@ impl SpatialInertia {
         SpatialInertia { mass: self.mass, h: hr + p * self.mass, i_o }
     }
 
+    /// The same inertia in axes rotated by `rot` (`a_from_f` a pure rotation).
+    #[inline]
+    pub fn rotated(&self, rot: &Mat3) -> SpatialInertia {
+        SpatialInertia { mass: self.mass, h: rot * self.h, i_o: rot * self.i_o * rot.transpose() }
+    }
+
+    /// The same inertia about a point at `-d` in this frame's axes (`a_from_f` a pure
+    /// translation by `d`: the frame's origin sits at `d` in `a`).
+    #[inline]
+    pub fn translated(&self, d: &Vec3) -> SpatialInertia {
+        let hd = self.h.dot(d);
+        let mut i_o = self.i_o - (d * self.h.transpose() + self.h * d.transpose() + d * d.transpose() * self.mass);
+        let diag = 2.0 * hd + self.mass * d.norm_squared();
+        i_o[(0, 0)] += diag;
+        i_o[(1, 1)] += diag;
+        i_o[(2, 2)] += diag;
+        SpatialInertia { mass: self.mass, h: self.h + d * self.mass, i_o }
+    }
+
     /// The 6 x 6 matrix in `[ang; lin]` order.
     pub fn to_matrix(&self) -> Mat6 {
         let mut m = Mat6::zeros();
