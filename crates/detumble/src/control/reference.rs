@@ -52,6 +52,79 @@ pub enum Following {
     /// one, `R_h(t) = S(n0 -> n(t)) R_h(0)`, so the hand axis stays normal to the face.
     #[default]
     Orientation,
+    /// Full pose following of the face's non-spinning frame: the orientation as
+    /// [`Following::Orientation`] and the palm moving with the face centre,
+    /// `p_h(t) = c(t) + S(n0 -> n(t)) (p_h(0) - c(0))`; all seven arm joints move (resolved-rate
+    /// references from the robot's Jacobian, see [`PoseGoal`]). The tips still slide, so the
+    /// target is still braked, but the face no longer jumps under them.
+    Full,
+}
+
+/// Desired palm pose and its first two derivatives (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseGoal {
+    /// Desired `world_from_palm` rotation.
+    pub rotation: Mat3,
+    /// Its angular velocity [rad/s].
+    pub omega: Vec3,
+    /// Its angular acceleration [rad/s^2].
+    pub alpha: Vec3,
+    /// Desired palm origin [m].
+    pub position: Vec3,
+    /// Its velocity [m/s].
+    pub velocity: Vec3,
+    /// Its acceleration [m/s^2].
+    pub acceleration: Vec3,
+}
+
+fn vee(m: &JetMat3Values) -> Vec3 {
+    Vec3::new(0.5 * (m[2][1] - m[1][2]), 0.5 * (m[0][2] - m[2][0]), 0.5 * (m[1][0] - m[0][1]))
+}
+
+type JetMat3Values = [[f64; 3]; 3];
+
+impl WristFollowing {
+    /// The palm pose goal of [`Following::Full`], from the face normal `n` and face centre `c`
+    /// with their first two derivatives (world), given the palm origin `p_h0` and face centre
+    /// `c0` at the start.
+    #[allow(clippy::too_many_arguments)]
+    pub fn pose_goal(
+        &self,
+        n: &Vec3,
+        n_dot: &Vec3,
+        n_ddot: &Vec3,
+        c: &Vec3,
+        c_dot: &Vec3,
+        c_ddot: &Vec3,
+        p_h0: &Vec3,
+        c0: &Vec3,
+    ) -> PoseGoal {
+        let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));
+        let j0: JetVec3 = std::array::from_fn(|k| Jet::constant(self.n0[k]));
+        let s = minimal_rotation(&j0, &jn);
+        let r = matmul(&s, &constant_mat(&self.world_from_hand0));
+        let val = |f: fn(&Jet) -> f64, m: &[[Jet; 3]; 3]| -> JetMat3Values {
+            std::array::from_fn(|i| std::array::from_fn(|j| f(&m[i][j])))
+        };
+        let (rv, rd, rdd) = (val(|j| j.v, &r), val(|j| j.d, &r), val(|j| j.dd, &r));
+        let mul_t = |a: &JetMat3Values, b: &JetMat3Values| -> JetMat3Values {
+            std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
+        };
+        // [omega x] = Rdot R^T; [alpha x] = skew part of Rddot R^T
+        let omega = vee(&mul_t(&rd, &rv));
+        let alpha = vee(&mul_t(&rdd, &rv));
+        // palm origin: c + S (p_h0 - c0)
+        let d = p_h0 - c0;
+        let sd: [Jet; 3] = std::array::from_fn(|i| s[i][0] * d[0] + s[i][1] * d[1] + s[i][2] * d[2]);
+        PoseGoal {
+            rotation: Mat3::from_fn(|i, j| rv[i][j]),
+            omega,
+            alpha,
+            position: c + Vec3::new(sd[0].v, sd[1].v, sd[2].v),
+            velocity: c_dot + Vec3::new(sd[0].d, sd[1].d, sd[2].d),
+            acceleration: c_ddot + Vec3::new(sd[0].dd, sd[1].dd, sd[2].dd),
+        }
+    }
 }
 
 /// Wrist-angle reference for one arm: the Cardan angles `(q5, q6, q7)` of a wrist turning
@@ -79,6 +152,10 @@ impl WristFollowing {
     /// `n_ddot = omega_dot x n + omega x n_dot` for a target spinning at `omega`.
     pub fn eval(&self, n: &Vec3, n_dot: &Vec3, n_ddot: &Vec3) -> [(f64, f64, f64); 3] {
         if self.mode == Following::None {
+            return self.q0.map(|q| (q, 0.0, 0.0));
+        }
+        // past 90 deg of face tilt the minimal rotation degenerates (n -> -n0): hold the wrist
+        if n.dot(&self.n0) < 0.0 {
             return self.q0.map(|q| (q, 0.0, 0.0));
         }
         let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));

@@ -14,7 +14,7 @@ pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 
 use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
 use crate::control::impedance::{drive_reference, Impedance};
-use crate::control::reference::{Quintic, WristFollowing};
+use crate::control::reference::{Following, PoseGoal, Quintic, WristFollowing};
 use crate::control::{JointController, Ppasmc, Smc};
 use crate::dynamics::{aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_forward_dynamics, Data};
 use crate::error::{Error, Result};
@@ -69,6 +69,10 @@ struct ArmControl {
     /// slopes dQ/de and dQ/de_dot of the last continuous update
     slope_e: [f64; 8],
     slope_edot: [f64; 8],
+    /// full pose following: current joint references, palm origin and face centre at t = 0
+    full_ref: [f64; 7],
+    p_h0: Vec3,
+    c0: Vec3,
     face_sign: f64,
 }
 
@@ -104,6 +108,13 @@ pub struct Simulation {
     base_hold: (Vec3, Mat3),
     rdata: Data,
     tdata: Data,
+    ref_data: Data,
+    ref_q: Vec<f64>,
+    ref_q_tree: Vec<f64>,
+    ref_v_tree: Vec<f64>,
+    jac_p: nalgebra::DMatrix<f64>,
+    jac_b: nalgebra::DMatrix<f64>,
+    zeros_nv: Vec<f64>,
     q_tree: Vec<f64>,
     v_tree: Vec<f64>,
     tau: Vec<f64>,
@@ -260,6 +271,9 @@ impl Simulation {
                 error: [0.0; 8],
                 slope_e: [0.0; 8],
                 slope_edot: [0.0; 8],
+                full_ref: std::array::from_fn(|k| hold[k]),
+                p_h0: rdata.world_from_body[arm.palm].trans,
+                c0: world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0)),
                 face_sign: s,
             });
         }
@@ -296,6 +310,13 @@ impl Simulation {
             control_every,
             record_every,
             xc_schedule,
+            ref_data: Data::new(model),
+            ref_q: q.clone(),
+            ref_q_tree: vec![0.0; model.nq()],
+            ref_v_tree: vec![0.0; model.nv()],
+            jac_p: nalgebra::DMatrix::zeros(3, model.nv()),
+            jac_b: nalgebra::DMatrix::zeros(6, model.nv()),
+            zeros_nv: vec![0.0; model.nv()],
             rdata,
             q,
             v,
@@ -434,8 +455,35 @@ impl Simulation {
             let n = wt.rot * Vec3::new(0.0, arm.face_sign, 0.0);
             let nd = omega_w.cross(&n);
             let ndd = omega_w.cross(&nd);
-            let w = arm.wrist.eval(&n, &nd, &ndd);
-            arm.reference[4..7].copy_from_slice(&w);
+            if arm.wrist.mode == Following::Full {
+                // face centre and its rates (the target's own acceleration neglected)
+                let r = wt.rot * Vec3::new(0.0, arm.face_sign * self.target.half_size.y, 0.0);
+                let c = wt.trans + r;
+                let v_origin = wt.rot * Vec3::new(self.vt[3], self.vt[4], self.vt[5]);
+                let cd = v_origin + omega_w.cross(&r);
+                let cdd = omega_w.cross(&omega_w.cross(&r));
+                let goal = arm.wrist.pose_goal(&n, &nd, &ndd, &c, &cd, &cdd, &arm.p_h0, &arm.c0);
+                let refs = full_pose_references(
+                    &self.robot,
+                    idx,
+                    &self.q,
+                    &mut arm.full_ref,
+                    &goal,
+                    &mut FullWork {
+                        data: &mut self.ref_data,
+                        q: &mut self.ref_q,
+                        q_tree: &mut self.ref_q_tree,
+                        v_tree: &mut self.ref_v_tree,
+                        jp: &mut self.jac_p,
+                        jb: &mut self.jac_b,
+                        zeros: &self.zeros_nv,
+                    },
+                );
+                arm.reference[..7].copy_from_slice(&refs);
+            } else {
+                let w = arm.wrist.eval(&n, &nd, &ndd);
+                arm.reference[4..7].copy_from_slice(&w);
+            }
             arm.reference[7] = if plan.deformable {
                 drive_reference(eff, self.xc_schedule.eval(t), adj).0
             } else {
@@ -705,6 +753,100 @@ pub enum StopReason {
     Duration,
     /// The target's |omega| fell below the stop threshold.
     Detumbled,
+}
+
+/// Preallocated workspace for the full-pose-following references.
+struct FullWork<'a> {
+    data: &'a mut Data,
+    q: &'a mut Vec<f64>,
+    q_tree: &'a mut Vec<f64>,
+    v_tree: &'a mut Vec<f64>,
+    jp: &'a mut nalgebra::DMatrix<f64>,
+    jb: &'a mut nalgebra::DMatrix<f64>,
+    zeros: &'a [f64],
+}
+
+/// Resolved-rate references of the seven arm joints for a palm pose goal: a few damped
+/// Gauss-Newton iterations refine the previous references `q_ref` (warm start), then
+/// `q_dot = A^-1 J^T W x_dot` and `q_ddot = A^-1 J^T W (x_ddot - Jdot q_dot)` with
+/// `A = J^T W J + lambda^2 1`, `W = diag(1, 1, 1, w^2, w^2, w^2)` (position first; the planar
+/// default arm cannot meet every 6-D goal exactly).
+fn full_pose_references(
+    robot: &Robot,
+    idx: &crate::robot::dual_arm::ArmIndices,
+    q: &[f64],
+    q_ref: &mut [f64; 7],
+    goal: &PoseGoal,
+    w: &mut FullWork,
+) -> [(f64, f64, f64); 7] {
+    use nalgebra::{SMatrix, SVector};
+    const LAMBDA2: f64 = 1e-8;
+    const W2: f64 = 1.0;
+    let model = &robot.model;
+    let red = model.reduction();
+    let cols: [usize; 7] = std::array::from_fn(|k| model.v_index(idx.joint_bodies[k]));
+    w.q.copy_from_slice(q);
+    let mut a = SMatrix::<f64, 7, 7>::zeros();
+    let build = |w: &mut FullWork, a: &mut SMatrix<f64, 7, 7>| {
+        point_jacobian(model, w.data, idx.palm, &Vec3::zeros(), w.jp);
+        crate::dynamics::body_jacobian(model, w.data, idx.palm, crate::dynamics::Frame::World, w.jb);
+        for i in 0..7 {
+            for j in 0..7 {
+                let (ci, cj) = (cols[i], cols[j]);
+                let mut s = 0.0;
+                for r in 0..3 {
+                    s += w.jp[(r, ci)] * w.jp[(r, cj)] + W2 * w.jb[(r, ci)] * w.jb[(r, cj)];
+                }
+                a[(i, j)] = s + if i == j { LAMBDA2 } else { 0.0 };
+            }
+        }
+    };
+    let rhs = |w: &FullWork, lin: &Vec3, ang: &Vec3| -> SVector<f64, 7> {
+        SVector::<f64, 7>::from_fn(|i, _| {
+            let c = cols[i];
+            (0..3).map(|r| w.jp[(r, c)] * lin[r] + W2 * w.jb[(r, c)] * ang[r]).sum()
+        })
+    };
+    for _ in 0..3 {
+        for k in 0..7 {
+            w.q[idx.coords[k]] = q_ref[k];
+        }
+        red.expand_q(w.q, w.q_tree);
+        forward_kinematics(model, w.data, w.q_tree, None, None);
+        let pose = w.data.world_from_body[idx.palm];
+        let e_p = goal.position - pose.trans;
+        let e_r = quat_log(&matrix_to_quat(&(goal.rotation * pose.rot.transpose())));
+        build(w, &mut a);
+        let Some(ch) = a.cholesky() else { break };
+        let dq = ch.solve(&rhs(w, &e_p, &e_r));
+        for k in 0..7 {
+            q_ref[k] += dq[k];
+        }
+        if dq.amax() < 1e-12 {
+            break;
+        }
+    }
+    // rates at the refined references
+    for k in 0..7 {
+        w.q[idx.coords[k]] = q_ref[k];
+    }
+    red.expand_q(w.q, w.q_tree);
+    forward_kinematics(model, w.data, w.q_tree, None, None);
+    build(w, &mut a);
+    let Some(ch) = a.cholesky() else { return std::array::from_fn(|k| (q_ref[k], 0.0, 0.0)) };
+    let qd = ch.solve(&rhs(w, &goal.velocity, &goal.omega));
+    // Jdot qdot: the palm's acceleration at zero joint accelerations
+    w.v_tree.iter_mut().for_each(|x| *x = 0.0);
+    for k in 0..7 {
+        w.v_tree[cols[k]] = qd[k];
+    }
+    forward_kinematics(model, w.data, w.q_tree, Some(w.v_tree), Some(w.zeros));
+    let x = w.data.world_from_body[idx.palm];
+    let (vb, ab) = (w.data.v[idx.palm], w.data.a[idx.palm]);
+    let bias_ang = x.rot * ab.ang;
+    let bias_lin = x.rot * (ab.lin + vb.ang.cross(&vb.lin));
+    let qdd = ch.solve(&rhs(w, &(goal.acceleration - bias_lin), &(goal.alpha - bias_ang)));
+    std::array::from_fn(|k| (q_ref[k], qd[k], qdd[k]))
 }
 
 /// Signs of the wrist axes against +x, +y, +z; the wrist must be an X-Y-Z Cardan set.
