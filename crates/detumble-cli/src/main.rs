@@ -5,6 +5,7 @@
 mod dynamics_cmd;
 mod paper_cmd;
 mod plot;
+mod sim_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -34,11 +35,35 @@ enum Command {
     Adjust(paper_cmd::AdjustArgs),
     /// Summarize the paper's dual-arm robot and optionally export it as URDF.
     Robot(paper_cmd::RobotArgs),
+    /// Run a detumbling scenario (built-in name or TOML file): CSV, JSON summary, manifest, figures.
+    Run(sim_cmd::RunArgs),
+    /// List the built-in scenarios (or print one with every default filled in).
+    Scenarios(sim_cmd::ScenariosArgs),
+    /// Run both of the paper's studies and write the Table 5 comparison, data and figures.
+    Paper(sim_cmd::PaperArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Paper(a) => {
+            return match sim_cmd::run_paper(a) {
+                Ok(code) => ExitCode::from(code),
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Command::Run(a) => {
+            return match sim_cmd::run_run(a) {
+                Ok(code) => ExitCode::from(code),
+                Err(err) => {
+                    eprintln!("error: {err:#}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
         Command::Model(a) => dynamics_cmd::run_model(a),
         Command::RandomTree(a) => dynamics_cmd::run_random_tree(a),
@@ -46,6 +71,7 @@ fn main() -> ExitCode {
         Command::Effector(a) => paper_cmd::run_effector(a),
         Command::Adjust(a) => paper_cmd::run_adjust(a),
         Command::Robot(a) => paper_cmd::run_robot(a),
+        Command::Scenarios(a) => sim_cmd::run_scenarios(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,8 @@
 pub mod scenario;
 pub mod record;
 pub mod metrics;
+pub mod builtin;
+pub mod output;
 
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 

@@ -155,6 +155,10 @@ impl Recorder {
             }
             line.push('\n');
             let _ = w.write_all(line.as_bytes());
+            // complete lines reach the file regularly, so an interrupted run leaves valid CSV
+            if self.columns[0].len() % 100 == 0 {
+                let _ = w.flush();
+            }
         }
     }
 

@@ -1,0 +1,457 @@
+//! `detumble run`, `detumble scenarios` and `detumble paper`: the paper's Section 4.
+
+use crate::dynamics_cmd::write_stdout;
+use crate::plot::{save, Chart, Series, Style};
+use anyhow::{Context, Result};
+use clap::Args;
+use detumble::sim::builtin::{find, BUILTIN};
+use detumble::sim::output::{parse_scenario, run_to_folder, RunReport};
+use detumble::sim::record::Recorder;
+use detumble::sim::Scenario;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `detumble run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A built-in scenario name (see `detumble scenarios`) or a TOML file; `sim2_ppasmc` when
+    /// omitted.
+    scenario: Option<String>,
+    /// Output folder (the run writes into OUT/NAME/).
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Override a scenario field, e.g. `--set duration=60 --set contact.friction.mu=0.2`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Do not draw figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+/// Loads a scenario by built-in name or file path, with overrides.
+pub fn load_scenario(spec: &str, set: &[String]) -> Result<Scenario> {
+    if let Some(b) = find(spec) {
+        return Ok(parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), set)?);
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        let names: Vec<&str> = BUILTIN.iter().map(|b| b.name).collect();
+        anyhow::bail!("'{spec}' is neither a built-in scenario ({}) nor a file", names.join(", "));
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(parse_scenario(&text, &path.display().to_string(), set)?)
+}
+
+fn progress_bar(name: &str) -> impl FnMut(f64, f64) + '_ {
+    let mut last = std::time::Instant::now();
+    let start = last;
+    move |t, total| {
+        if last.elapsed().as_secs_f64() > 0.5 || t >= total {
+            last = std::time::Instant::now();
+            let frac = (t / total).clamp(0.0, 1.0);
+            let filled = (frac * 30.0) as usize;
+            let el = start.elapsed().as_secs_f64();
+            let eta = if frac > 0.0 { el * (1.0 - frac) / frac } else { 0.0 };
+            let mut err = std::io::stderr().lock();
+            let _ = write!(
+                err,
+                "\r{name:<18} [{}{}] {:5.1}% t = {t:6.1} s  ({el:4.1} s elapsed, ~{eta:4.1} s left) ",
+                "#".repeat(filled),
+                ".".repeat(30 - filled),
+                100.0 * frac
+            );
+            if t >= total {
+                let _ = writeln!(err);
+            }
+        }
+    }
+}
+
+/// Runs `detumble run`; returns the process exit code (0 ran, 1 stop rule not met, 2 error).
+pub fn run_run(args: RunArgs) -> Result<u8> {
+    let spec = args.scenario.as_deref().unwrap_or("sim2_ppasmc");
+    let scenario = load_scenario(spec, &args.set)?;
+    let stop_rule = scenario.stop_omega_deg.is_some();
+    let name = scenario.name.clone();
+    let (report, rec) = run_to_folder(scenario, &args.out, [400.0, 500.0], progress_bar(&name))?;
+    if !args.no_plots {
+        run_figures(&rec, &report.folder)?;
+    }
+    let mut s = String::new();
+    print_summary(&mut s, &report);
+    write_stdout(&s)?;
+    if let Some(e) = &report.error {
+        eprintln!("error: {e} (the files up to the failure are in {})", report.folder.display());
+        return Ok(2);
+    }
+    Ok(if stop_rule && report.status != "detumbled" { 1 } else { 0 })
+}
+
+fn print_summary(s: &mut String, r: &RunReport) {
+    let m = &r.summary;
+    let _ = writeln!(
+        s,
+        "{}: {} after {:.1} s simulated in {:.2} s wall (real-time factor {:.0})",
+        r.name,
+        r.status,
+        r.simulated_time,
+        r.wall_time,
+        r.simulated_time / r.wall_time.max(1e-9)
+    );
+    let _ = writeln!(s, "  first contact            {:.2} s", m.first_contact);
+    let _ = writeln!(s, "  omega_y slope            {:.5} deg/s^2", m.angular_acceleration_y);
+    let _ =
+        writeln!(s, "  final |omega|            {:.3} deg/s (nutation {:.3} deg/s)", m.final_omega, m.final_nutation);
+    let _ = writeln!(s, "  displacement range       {:.4} m", m.displacement_range);
+    let _ = writeln!(s, "  contact duty             {:.3}, {:.3}", m.contact_duty[0], m.contact_duty[1]);
+    let _ = writeln!(
+        s,
+        "  mean normal force        {:.3}, {:.3} N (in contact: y {:.3}, {:.3} N)",
+        m.normal_force_mean[0],
+        m.normal_force_mean[1],
+        m.normal_force_in_contact[0][1],
+        m.normal_force_in_contact[1][1]
+    );
+    let _ = writeln!(
+        s,
+        "  arm-1 joint errors       {:?} deg (window {:?} s)",
+        m.joint_error_mean_deg.map(|x| (x * 1e4).round() / 1e4),
+        m.window
+    );
+    let _ = writeln!(s, "  tip distance range       {:.4} m", m.tip_distance_range);
+    let _ = writeln!(s, "  clamp events             {}, {}", m.clamp_events[0], m.clamp_events[1]);
+    let _ = writeln!(s, "  files                    {}", r.folder.display());
+}
+
+/// Arguments of `detumble scenarios`.
+#[derive(Args, Debug)]
+pub struct ScenariosArgs {
+    /// Print this scenario's TOML (with every default filled in).
+    #[arg(long)]
+    show: Option<String>,
+}
+
+/// Runs `detumble scenarios`.
+pub fn run_scenarios(args: ScenariosArgs) -> Result<()> {
+    if let Some(name) = args.show {
+        let sc = load_scenario(&name, &[])?;
+        return write_stdout(&toml::to_string(&sc)?);
+    }
+    let mut s = String::new();
+    for b in BUILTIN {
+        let _ = writeln!(s, "{:<20} {}", b.name, b.description);
+    }
+    write_stdout(&s)
+}
+
+fn series(rec: &Recorder, name: &str, window: (f64, f64), scale: f64, label: &str) -> Series {
+    let t = rec.column("t").unwrap_or(&[]);
+    let y = rec.column(name).unwrap_or(&[]);
+    Series {
+        label: label.into(),
+        points: t
+            .iter()
+            .zip(y)
+            .filter(|(t, _)| **t >= window.0 && **t <= window.1)
+            .map(|(t, y)| (*t, y * scale))
+            .collect(),
+        style: Style::Line,
+    }
+}
+
+fn window_of(rec: &Recorder) -> (f64, f64) {
+    let tend = rec.column("t").and_then(|t| t.last().copied()).unwrap_or(0.0);
+    if tend >= 500.0 {
+        (400.0, 500.0)
+    } else {
+        (0.0, tend)
+    }
+}
+
+/// The figures of one run (PNG and SVG) into `folder`.
+fn run_figures(rec: &Recorder, folder: &Path) -> Result<()> {
+    let all = (0.0, f64::INFINITY);
+    let w = window_of(rec);
+    let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
+        title: title.into(),
+        x_label: "time [s]".into(),
+        y_label: y.into(),
+        series: s,
+        equal_aspect: false,
+    };
+    save(
+        &chart(
+            "Target angular velocity (world)",
+            "omega [deg/s]",
+            ["x", "y", "z"]
+                .iter()
+                .map(|a| series(rec, &format!("omega_{a}"), all, 1.0, &format!("omega_{a}")))
+                .collect(),
+        ),
+        &folder.join("omega"),
+    )?;
+    save(
+        &chart(
+            "Tip-to-surface distance (negative: contact)",
+            "gap [mm]",
+            (1..=6).map(|k| series(rec, &format!("tip{k}_gap"), w, 1000.0, &format!("tip {k}"))).collect(),
+        ),
+        &folder.join("tip_gaps"),
+    )?;
+    save(
+        &chart(
+            "Normal force of each effector",
+            "F_p [N]",
+            (1..=2).map(|a| series(rec, &format!("arm{a}_Fp"), all, 1.0, &format!("effector {a}"))).collect(),
+        ),
+        &folder.join("effector_force"),
+    )?;
+    save(
+        &chart(
+            "Contact torque on the target (about its CoM)",
+            "torque [N m]",
+            ["x", "y", "z"].iter().map(|a| series(rec, &format!("torque_{a}"), w, 1.0, &format!("T_{a}"))).collect(),
+        ),
+        &folder.join("contact_torque"),
+    )?;
+    save(
+        &chart(
+            "Sphere-joint tracking error, arm 1",
+            "error [deg]",
+            (5..=7)
+                .map(|k| series(rec, &format!("arm1_e{k}"), w, 180.0 / std::f64::consts::PI, &format!("joint {k}")))
+                .collect(),
+        ),
+        &folder.join("sphere_joint_error"),
+    )?;
+    save(
+        &chart(
+            "Sphere-joint torques, arm 1",
+            "torque [N m]",
+            (5..=7).map(|k| series(rec, &format!("arm1_Q{k}"), w, 1.0, &format!("joint {k}"))).collect(),
+        ),
+        &folder.join("sphere_joint_torque"),
+    )?;
+    save(
+        &chart(
+            "Effector drive error",
+            "x_c error [mm]",
+            (1..=2).map(|a| series(rec, &format!("arm{a}_e_xc"), w, 1000.0, &format!("effector {a}"))).collect(),
+        ),
+        &folder.join("effector_error"),
+    )?;
+    save(
+        &chart(
+            "Joint 1-4 torques, arm 1",
+            "torque [N m]",
+            (1..=4).map(|k| series(rec, &format!("arm1_Q{k}"), w, 1.0, &format!("joint {k}"))).collect(),
+        ),
+        &folder.join("joint_torques"),
+    )?;
+    Ok(())
+}
+
+/// Arguments of `detumble paper`.
+#[derive(Args, Debug)]
+pub struct PaperArgs {
+    /// Output folder.
+    #[arg(long, default_value = "out/paper")]
+    out: PathBuf,
+    /// Override a field of every scenario, e.g. `--set duration=60`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Do not draw figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+struct Row {
+    name: &'static str,
+    paper: [&'static str; 2],
+    ours: [String; 2],
+}
+
+fn fmt3(v: &[f64]) -> String {
+    format!("[{}]", v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", "))
+}
+
+/// The Table 5 comparison (PPASMC, SMC) with the paper's values beside ours.
+fn table5(p: &RunReport, s: &RunReport) -> Vec<Row> {
+    let (a, b) = (&p.summary, &s.summary);
+    let both = |f: &dyn Fn(&detumble::sim::metrics::Summary) -> String| [f(a), f(b)];
+    vec![
+        Row {
+            name: "Angular acceleration of target, omega_y slope [deg/s^2]",
+            paper: ["-0.0177", "-0.0101"],
+            ours: both(&|m| format!("{:.4}", m.angular_acceleration_y)),
+        },
+        Row {
+            name: "Variation range of the target displacement [m]",
+            paper: ["0.0083", "0.0247"],
+            ours: both(&|m| format!("{:.4}", m.displacement_range)),
+        },
+        Row {
+            name: "Mean normal force of effector 1, in contact [N]",
+            paper: ["[0.061, 0.350, 0.010]", "[0.027, 0.177, 0.012]"],
+            ours: both(&|m| fmt3(&m.normal_force_in_contact[0])),
+        },
+        Row {
+            name: "Mean normal force of effector 2, in contact [N]",
+            paper: ["[-0.063, -0.351, 0.031]", "[-0.041, -0.177, 0.029]"],
+            ours: both(&|m| fmt3(&m.normal_force_in_contact[1])),
+        },
+        Row {
+            name: "Mean resultant force on the target, in contact [N]",
+            paper: ["[5e-4, 0, 6e-4]", "[7e-4, 0, 2e-3]"],
+            ours: both(&|m| {
+                format!("[{:.1e}, {:.1e}, {:.1e}]", m.force_in_contact[0], m.force_in_contact[1], m.force_in_contact[2])
+            }),
+        },
+        Row {
+            name: "Mean resultant torque on the target, in contact [N m]",
+            paper: ["[-0.038, -0.070, 0.052]", "[-0.030, -0.040, 0.025]"],
+            ours: both(&|m| fmt3(&m.torque_in_contact)),
+        },
+        Row {
+            name: "Mean tracking error of arm-1 joints 1-7, 400-500 s [deg]",
+            paper: ["[0.026 0.022 0.014 0.007 0.003 0.093 0.093]", "[0.183 0.038 0.090 0.009 0.006 0.109 0.109]"],
+            ours: both(&|m| {
+                format!("[{}]", m.joint_error_mean_deg.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" "))
+            }),
+        },
+        Row {
+            name: "Variation range of tip-to-face-centre distance, 400-500 s [m]",
+            paper: ["0.062", "0.075"],
+            ours: both(&|m| format!("{:.4}", m.tip_distance_range)),
+        },
+        Row {
+            name: "Contact duty of effectors 1, 2 [-]",
+            paper: ["-", "-"],
+            ours: both(&|m| format!("{:.3}, {:.3}", m.contact_duty[0], m.contact_duty[1])),
+        },
+        Row {
+            name: "Funnel clamp events (arm 1, arm 2) [-]",
+            paper: ["0 (claimed)", "-"],
+            ours: both(&|m| format!("{}, {}", m.clamp_events[0], m.clamp_events[1])),
+        },
+        Row {
+            name: "Peak |Q| of arm-1 joints 1-4, 400-500 s [N m]",
+            paper: ["-", "-"],
+            ours: both(&|m| fmt3(&m.peak_command[..4])),
+        },
+        Row { name: "Final |omega| [deg/s]", paper: ["-", "-"], ours: both(&|m| format!("{:.3}", m.final_omega)) },
+        Row {
+            name: "Final nutation sqrt(wx^2 + wz^2) [deg/s]",
+            paper: ["< 1.414 (weakened)", "< 1.414 (weakened)"],
+            ours: both(&|m| format!("{:.3}", m.final_nutation)),
+        },
+    ]
+}
+
+/// Runs `detumble paper`: both studies (four runs, two at a time), the Table 5 comparison as
+/// Markdown and CSV, and every run's files and figures. Returns the exit code (0 all ran, 1 a
+/// run diverged, 2 error).
+pub fn run_paper(args: PaperArgs) -> Result<u8> {
+    let names = ["sim2_ppasmc", "sim2_smc", "sim1_deformable", "sim1_undeformable"];
+    let scenarios: Vec<Scenario> = names.iter().map(|n| load_scenario(n, &args.set)).collect::<Result<_>>()?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let t0 = std::time::Instant::now();
+    // two workers (2 cores): the two long runs first, one per worker
+    let order = [[0usize, 2], [1, 3]];
+    let mut results: Vec<Option<Result<(RunReport, Recorder)>>> = (0..4).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = order
+            .iter()
+            .map(|pair| {
+                let jobs: Vec<(usize, Scenario)> = pair.iter().map(|&k| (k, scenarios[k].clone())).collect();
+                let out = args.out.clone();
+                scope.spawn(move || {
+                    jobs.into_iter()
+                        .map(|(k, sc)| {
+                            let name = sc.name.clone();
+                            eprintln!("running {name} ({} s simulated)", sc.duration);
+                            let r = run_to_folder(sc, &out, [400.0, 500.0], |_, _| {}).map_err(anyhow::Error::from);
+                            (k, r)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (k, r) in h.join().expect("worker thread") {
+                results[k] = Some(r);
+            }
+        }
+    });
+    let mut reports = Vec::new();
+    for (k, r) in results.into_iter().enumerate() {
+        let (rep, rec) = r.expect("every run reported").with_context(|| format!("running {}", names[k]))?;
+        if !args.no_plots {
+            run_figures(&rec, &rep.folder)?;
+        }
+        reports.push(rep);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let rows = table5(&reports[0], &reports[1]);
+    let mut md = String::new();
+    let _ = writeln!(md, "# Reproduction of Table 5 (Simulation 2, 900 s): detumble against the paper\n");
+    let _ = writeln!(md, "| quantity | paper PPASMC | detumble PPASMC | paper SMC | detumble SMC |");
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for r in &rows {
+        let _ = writeln!(md, "| {} | {} | {} | {} | {} |", r.name, r.paper[0], r.ours[0], r.paper[1], r.ours[1]);
+    }
+    let _ = writeln!(
+        md,
+        "\nRun status: {}",
+        reports
+            .iter()
+            .map(|r| format!(
+                "{} {} ({:.1} s simulated, {:.1} s wall)",
+                r.name, r.status, r.simulated_time, r.wall_time
+            ))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    let (d, u) = (&reports[2].summary, &reports[3].summary);
+    let _ = writeln!(
+        md,
+        "\n## Simulation 1 (SMC, {:.0} s): deformable against undeformable effectors\n",
+        reports[2].simulated_time
+    );
+    let _ = writeln!(md, "| quantity | deformable | undeformable |");
+    let _ = writeln!(md, "|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| contact duty (effector 1, 2) | {:.3}, {:.3} | {:.3}, {:.3} |",
+        d.contact_duty[0], d.contact_duty[1], u.contact_duty[0], u.contact_duty[1]
+    );
+    let _ = writeln!(
+        md,
+        "| coefficient of variation of the normal force (1, 2) | {:.3}, {:.3} | {:.3}, {:.3} |",
+        d.normal_force_cv[0], d.normal_force_cv[1], u.normal_force_cv[0], u.normal_force_cv[1]
+    );
+    let _ = writeln!(
+        md,
+        "| mean torque on the target, in contact [N m] | {} | {} |",
+        fmt3(&d.torque_in_contact),
+        fmt3(&u.torque_in_contact)
+    );
+    let _ = writeln!(
+        md,
+        "| mean force on the target, in contact [N] | {} | {} |",
+        fmt3(&d.force_in_contact),
+        fmt3(&u.force_in_contact)
+    );
+    let _ = writeln!(md, "\nAll four runs in {wall:.1} s wall.");
+    std::fs::write(args.out.join("table5.md"), &md)?;
+    let mut csv = String::from("quantity,paper_ppasmc,detumble_ppasmc,paper_smc,detumble_smc\n");
+    for r in &rows {
+        let q = |x: &str| format!("\"{}\"", x.replace('"', "'"));
+        let _ = writeln!(csv, "{},{},{},{},{}", q(r.name), q(r.paper[0]), q(&r.ours[0]), q(r.paper[1]), q(&r.ours[1]));
+    }
+    std::fs::write(args.out.join("table5.csv"), csv)?;
+    write_stdout(&md)?;
+    eprintln!("wrote {}/table5.md, table5.csv and one folder per run", args.out.display());
+    Ok(if reports.iter().any(|r| r.error.is_some()) { 1 } else { 0 })
+}

@@ -1,0 +1,40 @@
+//! The built-in scenarios (the paper's studies), shipped as TOML in `scenarios/`.
+
+/// A built-in scenario: name, one-line description, TOML text.
+pub struct Builtin {
+    /// Name (`detumble run NAME`).
+    pub name: &'static str,
+    /// One line.
+    pub description: &'static str,
+    /// The TOML source.
+    pub toml: &'static str,
+}
+
+/// All built-in scenarios.
+pub const BUILTIN: &[Builtin] = &[
+    Builtin {
+        name: "sim2_ppasmc",
+        description: "Simulation 2: PPASMC with the deformable effectors, 900 s",
+        toml: include_str!("../../../../scenarios/sim2_ppasmc.toml"),
+    },
+    Builtin {
+        name: "sim2_smc",
+        description: "Simulation 2: SMC with the deformable effectors, 900 s",
+        toml: include_str!("../../../../scenarios/sim2_smc.toml"),
+    },
+    Builtin {
+        name: "sim1_deformable",
+        description: "Simulation 1: SMC, deformable effectors, 120 s",
+        toml: include_str!("../../../../scenarios/sim1_deformable.toml"),
+    },
+    Builtin {
+        name: "sim1_undeformable",
+        description: "Simulation 1: SMC, undeformable effectors (drive locked), 120 s",
+        toml: include_str!("../../../../scenarios/sim1_undeformable.toml"),
+    },
+];
+
+/// The built-in scenario called `name`.
+pub fn find(name: &str) -> Option<&'static Builtin> {
+    BUILTIN.iter().find(|b| b.name == name)
+}
