@@ -156,7 +156,7 @@ impl Recorder {
             line.push('\n');
             let _ = w.write_all(line.as_bytes());
             // complete lines reach the file regularly, so an interrupted run leaves valid CSV
-            if self.columns[0].len() % 100 == 0 {
+            if self.columns[0].len().is_multiple_of(100) {
                 let _ = w.flush();
             }
         }
