@@ -32,7 +32,8 @@ pub struct RunArgs {
 /// Loads a scenario by built-in name or file path, with overrides.
 pub fn load_scenario(spec: &str, set: &[String]) -> Result<Scenario> {
     if let Some(b) = find(spec) {
-        return Ok(parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), set)?);
+        return parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), set)
+            .with_context(|| format!("built-in scenario '{}'", b.name));
     }
     let path = Path::new(spec);
     if !path.exists() {
@@ -40,7 +41,7 @@ pub fn load_scenario(spec: &str, set: &[String]) -> Result<Scenario> {
         anyhow::bail!("'{spec}' is neither a built-in scenario ({}) nor a file", names.join(", "));
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(parse_scenario(&text, &path.display().to_string(), set)?)
+    parse_scenario(&text, &path.display().to_string(), set).with_context(|| format!("scenario file {}", path.display()))
 }
 
 fn progress_bar(name: &str) -> impl FnMut(f64, f64) + '_ {

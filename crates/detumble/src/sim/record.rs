@@ -65,7 +65,7 @@ impl Recorder {
         let samples = (sim.scenario.duration / sim.scenario.record_dt).ceil() as usize + 2;
         Recorder {
             names,
-            columns: vec![Vec::with_capacity(samples); n],
+            columns: (0..n).map(|_| Vec::with_capacity(samples)).collect(),
             row: Vec::with_capacity(n),
             line: String::with_capacity(24 * n),
             csv: None,

@@ -1,0 +1,121 @@
+//! `detumble run` and `detumble scenarios` end to end: files written, exit codes, errors that
+//! name the file, line and field, and partial output kept on divergence.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_detumble"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("detumble-run-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn scenarios_lists_the_builtins() {
+    let out = exe().arg("scenarios").output().unwrap();
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    for name in ["sim2_ppasmc", "sim2_smc", "sim1_deformable", "sim1_undeformable"] {
+        assert!(s.contains(name), "{s}");
+    }
+    let out = exe().args(["scenarios", "--show", "sim2_smc"]).output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("kind = \"smc\""));
+}
+
+#[test]
+fn a_short_run_writes_its_files() {
+    let dir = tmp("short");
+    let out = exe()
+        .args([
+            "run",
+            "sim1_deformable",
+            "--set",
+            "duration=4",
+            "--set",
+            "effector.schedule=[0.0, 2.0]",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = dir.join("sim1_deformable");
+    for f in ["timeseries.csv", "summary.json", "manifest.json"] {
+        assert!(run.join(f).exists(), "{f} missing");
+    }
+    assert!(!dir.join("sim1_deformable.partial").exists());
+    let csv = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t [s],omega_x [deg/s]"));
+    let cols = header.split(',').count();
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows.len() >= 400);
+    assert!(rows.iter().all(|r| r.split(',').count() == cols && r.split(',').all(|x| x.parse::<f64>().is_ok())));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "duration");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("manifest.json")).unwrap()).unwrap();
+    assert!(manifest["scenario_toml"].as_str().unwrap().contains("duration = 4.0"));
+}
+
+#[test]
+fn bad_scenario_files_exit_2_and_name_the_field() {
+    let dir = tmp("bad");
+    let cases = [
+        ("unknown.toml", "name = \"x\"\nduraton = 5.0\n", "duraton"),
+        ("type.toml", "name = \"x\"\n\nduration = \"long\"\n", "line 3"),
+        ("dt.toml", "dt = -1.0\n", "dt"),
+        ("xc.toml", "[effector]\nxc_desired = 0.9\n", "effector.xc_desired"),
+        ("nan.toml", "duration = nan\n", "duration"),
+    ];
+    for (file, text, needle) in cases {
+        let p = dir.join(file);
+        std::fs::write(&p, text).unwrap();
+        let out = exe().arg("run").arg(&p).arg("--out").arg(&dir).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{file}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{file}: {err}");
+        assert!(err.contains(file), "{file}: the message should name the file: {err}");
+    }
+    let out = exe().args(["run", "no_such_scenario"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn a_diverging_run_exits_2_and_keeps_its_files() {
+    let dir = tmp("diverge");
+    let out = exe()
+        .args([
+            "run",
+            "sim1_deformable",
+            "--set",
+            "duration=10",
+            "--set",
+            "effector.schedule=[0.0, 2.0]",
+            "--set",
+            "contact.normal={law = \"linear\", stiffness = 1e14, damping = 0.0}",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("at t ="), "{err}");
+    let run = dir.join("sim1_deformable");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "diverged");
+    let csv = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
+    assert!(csv.lines().count() > 100, "partial time series kept");
+}

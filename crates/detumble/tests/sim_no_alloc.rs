@@ -1,0 +1,63 @@
+//! The simulation's hot loop allocates nothing after set-up: a counting global allocator around
+//! `Simulation::step` (both controllers, contact active, all three following modes) and
+//! `Recorder::push` (columns preallocated for the run). One test per binary: the counter is
+//! global.
+
+use detumble::control::reference::Following;
+use detumble::sim::record::Recorder;
+use detumble::sim::{ControllerKind, Scenario, Simulation};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn stepping_and_recording_allocate_nothing() {
+    for (kind, following) in [
+        (ControllerKind::Smc, Following::Orientation),
+        (ControllerKind::Ppasmc, Following::Orientation),
+        (ControllerKind::Smc, Following::Full),
+        (ControllerKind::Ppasmc, Following::None),
+    ] {
+        let mut sc = Scenario::default();
+        sc.control.kind = kind;
+        sc.control.following = following;
+        sc.duration = 10.0;
+        sc.effector.schedule = [0.0, 2.0];
+        let mut sim = Simulation::new(sc).unwrap();
+        let mut rec = Recorder::new(&sim);
+        // warm up to contact
+        for _ in 0..6000 {
+            sim.step().unwrap();
+        }
+        assert!(sim.records.iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact after 6 s");
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for k in 0..500 {
+            if k % 10 == 0 {
+                sim.step_recording(Some(&mut rec)).unwrap();
+            } else {
+                sim.step().unwrap();
+            }
+        }
+        let n = ALLOCS.load(Ordering::SeqCst) - before;
+        assert_eq!(n, 0, "{kind:?}/{following:?}: {n} allocations in 500 steps");
+    }
+}
