@@ -43,27 +43,22 @@ enum Command {
     Paper(sim_cmd::PaperArgs),
 }
 
+/// Maps a command's result to the process exit code (errors: message on stderr, code 2).
+fn exit_code(r: anyhow::Result<u8>) -> ExitCode {
+    match r {
+        Ok(code) => ExitCode::from(code),
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Paper(a) => {
-            return match sim_cmd::run_paper(a) {
-                Ok(code) => ExitCode::from(code),
-                Err(err) => {
-                    eprintln!("error: {err:#}");
-                    ExitCode::from(2)
-                }
-            }
-        }
-        Command::Run(a) => {
-            return match sim_cmd::run_run(a) {
-                Ok(code) => ExitCode::from(code),
-                Err(err) => {
-                    eprintln!("error: {err:#}");
-                    ExitCode::from(2)
-                }
-            }
-        }
+        Command::Paper(a) => return exit_code(sim_cmd::run_paper(a)),
+        Command::Run(a) => return exit_code(sim_cmd::run_run(a)),
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
         Command::Model(a) => dynamics_cmd::run_model(a),
         Command::RandomTree(a) => dynamics_cmd::run_random_tree(a),

@@ -53,6 +53,15 @@ impl Switching {
         }
     }
 
+    /// `d sw / d s`: `1 / layer` inside the saturation's layer, 0 elsewhere (and for `sgn`).
+    #[inline]
+    pub fn slope(&self, s: f64) -> f64 {
+        match *self {
+            Switching::Saturation { layer } if s.abs() < layer => 1.0 / layer,
+            _ => 0.0,
+        }
+    }
+
     /// Checks the layer width.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         match *self {

@@ -252,10 +252,7 @@ impl JointController for Ppasmc {
             q[k] = law.q;
             self.s[k] = law.s;
             self.last[k] = law;
-            let dsw = match g.switching {
-                Switching::Saturation { layer } if law.s.abs() < layer => 1.0 / layer,
-                _ => 0.0,
-            };
+            let dsw = g.switching.slope(law.s);
             let reach = g.k + g.epsilon * dsw;
             dq_de[k] = bh * reach * g.lambda;
             dq_dedot[k] = bh * (g.lambda + reach);

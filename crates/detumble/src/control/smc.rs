@@ -111,10 +111,7 @@ impl JointController for Smc {
             q[k] = qk;
             self.s[k] = s;
             // dQ/ds of the reaching terms (the saturation's slope inside its layer)
-            let dsw = match g.switching {
-                super::Switching::Saturation { layer } if s.abs() < layer => 1.0 / layer,
-                _ => 0.0,
-            };
+            let dsw = g.switching.slope(s);
             let b = self.beta_bar[k];
             let reach = g.k + g.epsilon * dsw;
             dq_de[k] = b * reach * g.lambda;
