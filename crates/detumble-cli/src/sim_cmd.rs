@@ -250,6 +250,168 @@ fn run_figures(rec: &Recorder, folder: &Path) -> Result<()> {
         ),
         &folder.join("joint_torques"),
     )?;
+    save(
+        &chart(
+            "Contact force on the target (world)",
+            "force [N]",
+            ["x", "y", "z"].iter().map(|a| series(rec, &format!("force_{a}"), w, 1.0, &format!("F_{a}"))).collect(),
+        ),
+        &folder.join("target_force"),
+    )?;
+    save(
+        &chart("Normal force of tip 1", "F_n [N]", vec![series(rec, "tip1_Fn", w, 1.0, "tip 1")]),
+        &folder.join("tip1_force"),
+    )?;
+    Ok(())
+}
+
+/// The paper's comparison figures: one channel of two runs overlaid, over `window` [s].
+#[allow(clippy::too_many_arguments)]
+fn compare(
+    a: (&Recorder, &str),
+    b: (&Recorder, &str),
+    channel: &str,
+    scale: f64,
+    window: (f64, f64),
+    title: &str,
+    y: &str,
+    path: &Path,
+) -> Result<()> {
+    let s = vec![series(a.0, channel, window, scale, a.1), series(b.0, channel, window, scale, b.1)];
+    save(
+        &Chart { title: title.into(), x_label: "time [s]".into(), y_label: y.into(), series: s, equal_aspect: false },
+        path,
+    )
+}
+
+/// Counterparts of the paper's Figs. 15-22, comparing the runs of each study.
+fn paper_figures(recs: &[Recorder], out: &Path) -> Result<()> {
+    let (p, s, d, u) = (&recs[0], &recs[1], &recs[2], &recs[3]);
+    let (wp, ws) = (window_of(p), window_of(s));
+    let w = (wp.0.max(ws.0), wp.1.min(ws.1));
+    let all = (0.0, f64::INFINITY);
+    let deg = 180.0 / std::f64::consts::PI;
+    let sim1 = (0.0, 120.0);
+    compare(
+        (d, "deformable"),
+        (u, "undeformable"),
+        "tip1_Fn",
+        1.0,
+        sim1,
+        "Fig. 15: contact force of one tip (Sim. 1, SMC)",
+        "F_n [N]",
+        &out.join("fig15_tip_force"),
+    )?;
+    compare(
+        (d, "deformable"),
+        (u, "undeformable"),
+        "torque_y",
+        1.0,
+        sim1,
+        "Fig. 16a: contact torque on the target, y (Sim. 1)",
+        "T_y [N m]",
+        &out.join("fig16a_torque"),
+    )?;
+    compare(
+        (d, "deformable"),
+        (u, "undeformable"),
+        "force_y",
+        1.0,
+        sim1,
+        "Fig. 16b: contact force on the target, y (Sim. 1)",
+        "F_y [N]",
+        &out.join("fig16b_force"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "arm1_e5",
+        deg,
+        w,
+        "Fig. 17a: sphere-joint tracking error (joint 5, arm 1)",
+        "error [deg]",
+        &out.join("fig17a_sphere_error"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "arm1_Q5",
+        1.0,
+        w,
+        "Fig. 17b: sphere-joint torque (joint 5, arm 1)",
+        "torque [N m]",
+        &out.join("fig17b_sphere_torque"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "arm1_e_xc",
+        1000.0,
+        w,
+        "Fig. 18a: effector tracking error (arm 1)",
+        "x_c error [mm]",
+        &out.join("fig18a_effector_error"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "arm1_Q_xc",
+        1.0,
+        w,
+        "Fig. 18b: effector drive force (arm 1)",
+        "force [N]",
+        &out.join("fig18b_effector_force"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "tip1_gap",
+        1000.0,
+        w,
+        "Fig. 19: tip-to-surface distance, tip 1 (negative: contact)",
+        "gap [mm]",
+        &out.join("fig19_tip_gap"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "torque_y",
+        1.0,
+        w,
+        "Fig. 20a: contact torque on the target, y",
+        "T_y [N m]",
+        &out.join("fig20a_torque"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "tip1_Fn",
+        1.0,
+        w,
+        "Fig. 20b: contact force of one tip",
+        "F_n [N]",
+        &out.join("fig20b_tip_force"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "omega_y",
+        1.0,
+        all,
+        "Fig. 21: target angular velocity, y",
+        "omega_y [deg/s]",
+        &out.join("fig21_omega_y"),
+    )?;
+    compare(
+        (p, "PPASMC"),
+        (s, "SMC"),
+        "arm1_Q1",
+        1.0,
+        w,
+        "Fig. 22: joint 1 torque, arm 1",
+        "torque [N m]",
+        &out.join("fig22_joint1_torque"),
+    )?;
     Ok(())
 }
 
@@ -386,12 +548,17 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
         }
     });
     let mut reports = Vec::new();
+    let mut recs = Vec::new();
     for (k, r) in results.into_iter().enumerate() {
         let (rep, rec) = r.expect("every run reported").with_context(|| format!("running {}", names[k]))?;
         if !args.no_plots {
             run_figures(&rec, &rep.folder)?;
         }
         reports.push(rep);
+        recs.push(rec);
+    }
+    if !args.no_plots {
+        paper_figures(&recs, &args.out)?;
     }
     let wall = t0.elapsed().as_secs_f64();
     let rows = table5(&reports[0], &reports[1]);
