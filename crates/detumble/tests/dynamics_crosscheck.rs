@@ -98,3 +98,21 @@ fn external_forces_enter_as_jacobian_transpose() {
     let ddq = aba(&model, &mut data, &q, &v, tau1.as_slice(), Some(&fext)).clone();
     assert!(rel_err(ddq.as_slice(), &a, 1.0) < TOL);
 }
+
+#[test]
+fn rnea_on_kinematics_reuses_forward_kinematics_exactly() {
+    // the split entry point (kinematics first, then RNEA without recomputing the joint
+    // transforms) performs the same operations: bitwise-equal joint forces
+    use detumble::dynamics::{forward_kinematics, rnea_on_kinematics};
+    for (k, model) in random_trees().iter().chain(std::iter::once(&dual_arm())).enumerate() {
+        let mut rng = Rng::new(500 + k as u64);
+        let mut data = Data::new(model);
+        let q = random_configuration(model, &mut rng);
+        let v = random_vector(model.nv(), 1.0, &mut rng);
+        let a = random_vector(model.nv(), 1.0, &mut rng);
+        let full = rnea(model, &mut data, &q, &v, &a, None).clone();
+        forward_kinematics(model, &mut data, &q, Some(&v), None);
+        let split = rnea_on_kinematics(model, &mut data, &v, &a, None).clone();
+        assert!(full.iter().zip(split.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "{}", model.name());
+    }
+}

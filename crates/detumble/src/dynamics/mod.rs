@@ -30,5 +30,5 @@ pub use forward::forward_dynamics_crba;
 pub use jacobian::{body_jacobian, point_jacobian, Frame};
 pub use kinematics::forward_kinematics;
 pub use momentum::{center_of_mass, kinetic_energy, momentum};
-pub use reduced::{reduced_dynamics, reduced_forward_dynamics};
-pub use rnea::rnea;
+pub use reduced::{reduced_dynamics, reduced_dynamics_on_kinematics, reduced_forward_dynamics};
+pub use rnea::{rnea, rnea_on_kinematics};

@@ -34,6 +34,30 @@ pub fn reduced_dynamics(model: &Model, data: &mut Data, q_r: &[f64], v_r: &[f64]
     red.reduce_matrix(q_r, &data.mass_matrix, &mut data.mass_matrix_r);
 }
 
+/// [`reduced_dynamics`] on kinematics already in `data` for the expanded state (placements and
+/// twists from [`super::forward_kinematics`] at `q = g(q_r)`, `v = G v_r`), skipping the joint
+/// transforms a second time. Writes the same fields (except `q_tree`, `v_tree`).
+pub fn reduced_dynamics_on_kinematics(
+    model: &Model,
+    data: &mut Data,
+    q_r: &[f64],
+    v_r: &[f64],
+    f_ext: Option<&[Force]>,
+) {
+    let red = model.reduction();
+    red.expand_v(q_r, v_r, data.v_tree.as_mut_slice());
+    data.bias_r.fill(0.0);
+    let zero = std::mem::take(&mut data.bias_r);
+    red.expand_a(q_r, v_r, zero.as_slice(), data.a_tree.as_mut_slice());
+    data.bias_r = zero;
+    let (v, g) = (std::mem::take(&mut data.v_tree), std::mem::take(&mut data.a_tree));
+    super::rnea::rnea_on_kinematics(model, data, v.as_slice(), g.as_slice(), f_ext);
+    (data.v_tree, data.a_tree) = (v, g);
+    red.reduce_force(q_r, data.tau.as_slice(), data.bias_r.as_mut_slice());
+    crba_from_placements(model, data);
+    red.reduce_matrix(q_r, &data.mass_matrix, &mut data.mass_matrix_r);
+}
+
 /// Reduced accelerations from `M_r a_r = tau_r - h_r`, into `data.ddq_r`.
 pub fn reduced_forward_dynamics<'d>(
     model: &Model,

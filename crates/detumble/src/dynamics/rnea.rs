@@ -57,3 +57,45 @@ pub fn rnea<'d>(
     }
     &data.tau
 }
+
+/// RNEA on kinematics already in `data` (`parent_from_body`, `world_from_body` and the twists
+/// `v` of the same `q`, `v`, e.g. from [`super::forward_kinematics`]): only the accelerations,
+/// the body forces and the backward pass are computed. Writes `data.a`, `data.f`, `data.tau`.
+pub fn rnea_on_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    v: &[f64],
+    a: &[f64],
+    f_ext: Option<&[Force]>,
+) -> &'d DVector<f64> {
+    let a0 = Motion::new(nalgebra::Vector3::zeros(), -model.gravity());
+    for (i, body) in model.bodies().iter().enumerate() {
+        let vr = model.v_range(i);
+        let x = &data.parent_from_body[i];
+        let vj = body.joint.motion(&v[vr.clone()]);
+        let aj = body.joint.motion(&a[vr]);
+        let a_par = match body.parent {
+            Some(p) => x.act_inv_motion(&data.a[p]),
+            None => x.act_inv_motion(&a0),
+        };
+        let vi = data.v[i];
+        let ai = a_par + aj + vi.cross_motion(&vj);
+        data.a[i] = ai;
+        let inertia = &body.inertia;
+        let mut fi = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
+        if let Some(fe) = f_ext {
+            fi -= data.world_from_body[i].act_inv_force(&fe[i]);
+        }
+        data.f[i] = fi;
+    }
+    for i in (0..model.nb()).rev() {
+        let body = &model.bodies()[i];
+        let vr = model.v_range(i);
+        body.joint.project_force(&data.f[i], &mut data.tau.as_mut_slice()[vr]);
+        if let Some(p) = body.parent {
+            let fp = data.parent_from_body[i].act_force(&data.f[i]);
+            data.f[p] += fp;
+        }
+    }
+    &data.tau
+}

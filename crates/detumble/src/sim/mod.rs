@@ -18,7 +18,10 @@ use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip}
 use crate::control::impedance::{drive_reference, Impedance};
 use crate::control::reference::{Following, PoseGoal, Quintic, WristFollowing};
 use crate::control::{JointController, Ppasmc, Smc};
-use crate::dynamics::{aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_forward_dynamics, Data};
+use crate::dynamics::{
+    aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_dynamics_on_kinematics,
+    reduced_forward_dynamics, Data,
+};
 use crate::error::{Error, Result};
 use crate::math::so3::{matrix_to_quat, quat_log, quat_to_matrix};
 use crate::math::{Force, Mat3, Vec3};
@@ -655,7 +658,8 @@ impl Simulation {
             r.push(self);
         }
         let model = &self.robot.model;
-        reduced_dynamics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
+        // the kinematics of this state are in rdata already (from `forces`)
+        reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
         // implicit matrix and right-hand side
         self.rdata.chol_r.copy_from(&self.rdata.mass_matrix_r);
         for (k, x) in self.xv.iter_mut().enumerate() {
