@@ -62,6 +62,15 @@ impl Switching {
         }
     }
 
+    /// Slopes `(dQ/de, dQ/de_dot)` of a reaching law `beta (x_r_ddot + lambda e_dot + k s +
+    /// epsilon sw(s))` with `s = lambda e + e_dot` at sliding value `s` (also the small-error
+    /// limit of PPASMC's law).
+    #[inline]
+    pub fn reaching_slopes(&self, beta: f64, lambda: f64, k: f64, epsilon: f64, s: f64) -> (f64, f64) {
+        let reach = k + epsilon * self.slope(s);
+        (beta * reach * lambda, beta * (lambda + reach))
+    }
+
     /// Checks the layer width.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         match *self {

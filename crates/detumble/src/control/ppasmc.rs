@@ -252,10 +252,7 @@ impl JointController for Ppasmc {
             q[k] = law.q;
             self.s[k] = law.s;
             self.last[k] = law;
-            let dsw = g.switching.slope(law.s);
-            let reach = g.k + g.epsilon * dsw;
-            dq_de[k] = bh * reach * g.lambda;
-            dq_dedot[k] = bh * (g.lambda + reach);
+            (dq_de[k], dq_dedot[k]) = g.switching.reaching_slopes(bh, g.lambda, g.k, g.epsilon, law.s);
         }
     }
 

@@ -110,12 +110,7 @@ impl JointController for Smc {
             let (qk, s) = g.law(self.beta_bar[k], e[k], e_dot[k], xr_ddot[k]);
             q[k] = qk;
             self.s[k] = s;
-            // dQ/ds of the reaching terms (the saturation's slope inside its layer)
-            let dsw = g.switching.slope(s);
-            let b = self.beta_bar[k];
-            let reach = g.k + g.epsilon * dsw;
-            dq_de[k] = b * reach * g.lambda;
-            dq_dedot[k] = b * (g.lambda + reach);
+            (dq_de[k], dq_dedot[k]) = g.switching.reaching_slopes(self.beta_bar[k], g.lambda, g.k, g.epsilon, s);
         }
     }
     fn advance(&mut self, _dt: f64) {}

@@ -19,43 +19,19 @@ pub fn rnea<'d>(
     debug_assert_eq!(q.len(), model.nq());
     debug_assert_eq!(v.len(), model.nv());
     debug_assert_eq!(a.len(), model.nv());
-    let a0 = Motion::new(nalgebra::Vector3::zeros(), -model.gravity());
-    // forward pass: kinematics and body forces f_i = I a_i + v_i x* I v_i - f_ext_i
+    // kinematics: placements and twists, then the dynamics passes on them
     for (i, body) in model.bodies().iter().enumerate() {
-        let vr = model.v_range(i);
         let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
-        let vj = body.joint.motion(&v[vr.clone()]);
-        let aj = body.joint.motion(&a[vr]);
-        let (wfb, v_par, a_par) = match body.parent {
-            Some(p) => {
-                (data.world_from_body[p].compose(&x), x.act_inv_motion(&data.v[p]), x.act_inv_motion(&data.a[p]))
-            }
-            None => (x, Motion::ZERO, x.act_inv_motion(&a0)),
+        let vj = body.joint.motion(&v[model.v_range(i)]);
+        let (wfb, v_par) = match body.parent {
+            Some(p) => (data.world_from_body[p].compose(&x), x.act_inv_motion(&data.v[p])),
+            None => (x, Motion::ZERO),
         };
         data.world_from_body[i] = wfb;
-        let vi = v_par + vj;
-        let ai = a_par + aj + vi.cross_motion(&vj);
-        data.v[i] = vi;
-        data.a[i] = ai;
-        let inertia = &body.inertia;
-        let mut fi = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
-        if let Some(fe) = f_ext {
-            fi -= wfb.act_inv_force(&fe[i]);
-        }
-        data.f[i] = fi;
+        data.v[i] = v_par + vj;
     }
-    // backward pass: tau_i = S_i^T f_i, f_parent += X_up^T f_i
-    for i in (0..model.nb()).rev() {
-        let body = &model.bodies()[i];
-        let vr = model.v_range(i);
-        body.joint.project_force(&data.f[i], &mut data.tau.as_mut_slice()[vr]);
-        if let Some(p) = body.parent {
-            let fp = data.parent_from_body[i].act_force(&data.f[i]);
-            data.f[p] += fp;
-        }
-    }
-    &data.tau
+    rnea_on_kinematics(model, data, v, a, f_ext)
 }
 
 /// RNEA on kinematics already in `data` (`parent_from_body`, `world_from_body` and the twists
@@ -88,6 +64,7 @@ pub fn rnea_on_kinematics<'d>(
         }
         data.f[i] = fi;
     }
+    // backward pass: tau_i = S_i^T f_i, f_parent += X_up^T f_i
     for i in (0..model.nb()).rev() {
         let body = &model.bodies()[i];
         let vr = model.v_range(i);
