@@ -455,6 +455,11 @@ fn table5(p: &RunReport, s: &RunReport) -> Vec<Row> {
             ours: both(&|m| format!("{:.4}", m.displacement_range)),
         },
         Row {
+            name: "Variation range of the target displacement relative to the base [m]",
+            paper: ["-", "-"],
+            ours: both(&|m| format!("{:.4}", m.displacement_range_relative)),
+        },
+        Row {
             name: "Mean normal force of effector 1, in contact [N]",
             paper: ["[0.061, 0.350, 0.010]", "[0.027, 0.177, 0.012]"],
             ours: both(&|m| fmt3(&m.normal_force_in_contact[0])),

@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 pub enum FrictionLaw {
     /// `F_t = -mu F_n tanh(|v_t| / v_s) v_t / |v_t|` (always kinetic for `|v_t| >> v_s`).
     Regularized {
-        /// Friction coefficient `mu` [-] (default 0.3).
+        /// Friction coefficient `mu` [-] (default 0.08: calibrated so that the paper's PPASMC
+        /// deceleration, -0.0177 deg/s^2, is reproduced; see docs/reproduction.md).
         mu: f64,
         /// Regularization speed `v_s` [m/s] (default 1e-3, against ~0.1 m/s of sliding).
         speed: f64,
@@ -41,7 +42,7 @@ fn default_restick() -> f64 {
 
 impl Default for FrictionLaw {
     fn default() -> Self {
-        FrictionLaw::Regularized { mu: 0.3, speed: 1e-3 }
+        FrictionLaw::Regularized { mu: 0.08, speed: 1e-3 }
     }
 }
 

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 pub struct ContactParams {
     /// Normal law (default: linear, k = 1e4 N/m, c = 50 N s/m).
     pub normal: NormalLaw,
-    /// Friction law (default: regularized Coulomb, mu = 0.3, v_s = 1e-3 m/s).
+    /// Friction law (default: regularized Coulomb, mu = 0.08, v_s = 1e-3 m/s).
     pub friction: FrictionLaw,
 }
 

@@ -18,6 +18,9 @@ pub struct Summary {
     pub displacement_range: f64,
     /// Per-axis variation ranges of the target position [m].
     pub displacement_range_axes: [f64; 3],
+    /// Variation range of the target's displacement relative to the servicer's base,
+    /// |(r(t) - r_b(t)) - (r(0) - r_b(0))| [m]: how far the target moves in the grasp.
+    pub displacement_range_relative: f64,
     /// Mean normal-force vector on each effector's tips while that effector touches, world [N] (row 3).
     pub normal_force_in_contact: [[f64; 3]; 2],
     /// Mean total normal force of each effector over the whole contact phase [N].
@@ -127,6 +130,10 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         }
     };
     let displacement_range = range(&mut disp.iter().copied());
+    let base: Vec<&[f64]> = ["base_x", "base_y", "base_z"].iter().map(|c| col(r, c)).collect();
+    let rel = |i: usize, a: usize| (pos[a][i] - base[a][i]) - (pos[a][0] - base[a][0]);
+    let displacement_range_relative =
+        range(&mut (0..n).map(|i| (rel(i, 0).powi(2) + rel(i, 1).powi(2) + rel(i, 2).powi(2)).sqrt()));
     let displacement_range_axes = std::array::from_fn(|a| range(&mut pos[a].iter().copied()));
     // rows 3, 4: in-contact means
     let arm_touch = |a: usize, i: usize| (3 * a..3 * a + 3).any(|k| touching(k, i));
@@ -196,6 +203,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         angular_acceleration_y: slope,
         displacement_range,
         displacement_range_axes,
+        displacement_range_relative,
         normal_force_in_contact,
         normal_force_mean,
         force_in_contact,

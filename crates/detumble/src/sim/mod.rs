@@ -111,6 +111,8 @@ pub struct Simulation {
     pub steps: u64,
     arms: Vec<ArmControl>,
     base_hold: (Vec3, Mat3),
+    /// target centre of mass at t = 0 (world) [m]
+    target_p0: Vec3,
     rdata: Data,
     tdata: Data,
     ref_data: Data,
@@ -298,6 +300,7 @@ impl Simulation {
             steps: 0,
             arms,
             base_hold,
+            target_p0: Vec3::new(target.q0[0], target.q0[1], target.q0[2]),
             tdata,
             q_tree,
             v_tree: vec![0.0; model.nv()],
@@ -391,12 +394,21 @@ impl Simulation {
             let (m, i_c) = (base.inertia.mass, base.inertia.inertia_com());
             let r = quat_to_matrix(&q[3..7]);
             let (w2, c) = (b.omega_n * b.omega_n, 2.0 * b.zeta * b.omega_n);
-            let e_p = self.base_hold.0 - Vec3::new(q[0], q[1], q[2]);
+            // position reference: the initial pose, or the initial offset from the target's
+            // centre (relative station keeping) with the target's velocity as rate reference
+            let (p_ref, v_ref) = if b.track_target {
+                let rt = quat_to_matrix(&qt[3..7]);
+                let p_t = Vec3::new(qt[0], qt[1], qt[2]);
+                (self.base_hold.0 + (p_t - self.target_p0), rt * Vec3::new(vt[3], vt[4], vt[5]))
+            } else {
+                (self.base_hold.0, Vec3::zeros())
+            };
+            let e_p = p_ref - Vec3::new(q[0], q[1], q[2]);
             let e_r = quat_log(&matrix_to_quat(&(self.base_hold.1 * r.transpose())));
             let w_body = Vec3::new(v[0], v[1], v[2]);
             let v_body = Vec3::new(v[3], v[4], v[5]);
             // world-frame PD, applied as a body-frame wrench (the free joint's generalized force)
-            let f_world = (e_p * w2 - r * v_body * c) * m;
+            let f_world = (e_p * w2 + (v_ref - r * v_body) * c) * m;
             let n_body = i_c * (r.transpose() * e_r * w2 - w_body * c);
             let f_body = r.transpose() * f_world;
             self.tau[..3].copy_from_slice(n_body.as_slice());
@@ -436,6 +448,7 @@ impl Simulation {
         let eff = &self.robot.effector;
         let tau_f = self.scenario.control.force_filter;
         let plan = self.scenario.effector;
+        let measured_arm = self.scenario.control.wrist_on_measured_arm;
         let wt = &self.tdata.world_from_body[0];
         let omega_w = wt.rot * Vec3::new(self.vt[0], self.vt[1], self.vt[2]);
         for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
@@ -486,6 +499,9 @@ impl Simulation {
                 );
                 arm.reference[..7].copy_from_slice(&refs);
             } else {
+                if measured_arm {
+                    arm.wrist.world_from_link4 = self.rdata.world_from_body[idx.joint_bodies[3]].rot;
+                }
                 let w = arm.wrist.eval(&n, &nd, &ndd);
                 arm.reference[4..7].copy_from_slice(&w);
             }

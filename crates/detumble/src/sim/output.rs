@@ -12,8 +12,17 @@ use std::path::{Path, PathBuf};
 /// Parses a scenario from TOML text, applying `key = value` overrides (dotted keys, TOML
 /// values) first. Errors name the source, line and field.
 pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<Scenario> {
-    let mut table: toml::Table =
+    // parse the file on its own first, so its errors point at its own lines, then apply the
+    // overrides to the fully resolved scenario (every default filled in, so that one field of a
+    // tagged table such as `contact.friction.mu` can be set alone)
+    let base: Scenario =
         toml::from_str(text).map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
+    if overrides.is_empty() {
+        base.validate()?;
+        return Ok(base);
+    }
+    let mut table: toml::Table = toml::Table::try_from(&base)
+        .map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
     for o in overrides {
         let (key, value) = o.split_once('=').ok_or_else(|| Error::InvalidParameter {
             field: format!("--set {o}"),
@@ -40,11 +49,10 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
     }
     let resolved =
         toml::to_string(&table).map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
-    let sc: Scenario =
-        toml::from_str(if overrides.is_empty() { text } else { &resolved }).map_err(|e| Error::InvalidParameter {
-            field: source.into(),
-            reason: if overrides.is_empty() { e.to_string() } else { format!("(after --set overrides) {e}") },
-        })?;
+    let sc: Scenario = toml::from_str(&resolved).map_err(|e| Error::InvalidParameter {
+        field: source.into(),
+        reason: format!("(after --set overrides) {e}"),
+    })?;
     sc.validate()?;
     Ok(sc)
 }

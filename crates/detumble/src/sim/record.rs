@@ -35,6 +35,9 @@ impl Recorder {
             names.push(format!("torque_{a} [N m]"));
         }
         names.push("base_attitude_error [rad]".into());
+        for a in AXES {
+            names.push(format!("base_{a} [m]"));
+        }
         for arm in 1..=2 {
             for k in 1..=7 {
                 names.push(format!("arm{arm}_e{k} [rad]"));
@@ -117,6 +120,7 @@ impl Recorder {
         r.extend_from_slice(torque.as_slice());
         let rq = crate::math::so3::quat_to_matrix(&sim.q[3..7]);
         r.push(((rq.trace() - 1.0) * 0.5).clamp(-1.0, 1.0).acos());
+        r.extend_from_slice(&sim.q[..3]);
         for arm in 0..2 {
             r.extend_from_slice(sim.errors(arm));
             r.extend_from_slice(sim.commands(arm));

@@ -22,11 +22,16 @@ pub struct BaseControl {
     pub omega_n: f64,
     /// Damping ratio of the hold (default 1).
     pub zeta: f64,
+    /// `true` (default): the hold's position reference moves with the target's body origin (the box centre)
+    /// (relative station keeping: the base keeps its initial offset from the target, so the
+    /// hands stay centred on the faces); `false`: the base holds its initial inertial position.
+    /// The attitude reference is the initial attitude either way.
+    pub track_target: bool,
 }
 
 impl Default for BaseControl {
     fn default() -> Self {
-        BaseControl { hold: true, omega_n: 0.5, zeta: 1.0 }
+        BaseControl { hold: true, omega_n: 0.5, zeta: 1.0, track_target: true }
     }
 }
 
@@ -79,6 +84,10 @@ pub struct ControlParams {
     pub funnel: Funnel,
     /// How the wrist follows the coning face.
     pub following: Following,
+    /// `true` (default): the wrist reference is computed from the measured orientation of
+    /// link 4, so the wrist also takes out the tracking errors of arm joints 1-4 (which tilt the
+    /// hand and unload a tip); `false`: from link 4's nominal (held) orientation.
+    pub wrist_on_measured_arm: bool,
     /// Time constant of the first-order filter on the measured normal force fed to the
     /// impedance loop [s] (0: unfiltered; default 0.02).
     pub force_filter: f64,
@@ -100,6 +109,7 @@ impl Default for ControlParams {
             boundary_claw: BoundaryFn::PAPER_CLAW,
             funnel: Funnel::default(),
             following: Following::Orientation,
+            wrist_on_measured_arm: true,
             force_filter: 0.02,
             beta_estimate: BetaEstimate::Diagonal,
         }
