@@ -1,6 +1,7 @@
 //! `detumble`: the command-line front end of the detumble library.
 //!
-//! Exit codes: 0 success, 2 error (bad input or failure), following ripgrep's convention.
+//! Exit codes: 0 success; 1 ran, but a stop rule or a paper claim was not met (or a run diverged);
+//! 2 error (bad input or failure), following ripgrep's convention.
 
 mod dynamics_cmd;
 mod paper_cmd;

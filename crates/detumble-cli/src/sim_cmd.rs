@@ -517,9 +517,10 @@ fn table5(p: &RunReport, s: &RunReport) -> Vec<Row> {
     ]
 }
 
-/// Runs `detumble paper`: both studies (four runs, two at a time), the Table 5 comparison as
-/// Markdown and CSV, and every run's files and figures. Returns the exit code (0 all ran, 1 a
-/// run diverged, 2 error).
+/// Runs `detumble paper`: both studies (four runs, two at a time), the Table 5 comparison and
+/// the check of the paper's claims as Markdown and CSV, and every run's files and figures.
+/// Returns the exit code (0: all ran and every claim holds; 1: a run diverged or a claim is not
+/// met; errors are 2).
 pub fn run_paper(args: PaperArgs) -> Result<u8> {
     let names = ["sim2_ppasmc", "sim2_smc", "sim1_deformable", "sim1_undeformable"];
     let scenarios: Vec<Scenario> = names.iter().map(|n| load_scenario(n, &args.set)).collect::<Result<_>>()?;
@@ -616,6 +617,15 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
         fmt3(&d.force_in_contact),
         fmt3(&u.force_in_contact)
     );
+    let claims = detumble::sim::claims::paper_claims(
+        &reports[0].summary,
+        &reports[1].summary,
+        &reports[2].summary,
+        &reports[3].summary,
+    );
+    let held = claims.iter().filter(|c| c.holds).count();
+    let _ = writeln!(md, "\n## The paper's claims ({held} of {} hold)\n", claims.len());
+    md.push_str(&detumble::sim::claims::claims_markdown(&claims));
     let _ = writeln!(md, "\nAll four runs in {wall:.1} s wall.");
     std::fs::write(args.out.join("table5.md"), &md)?;
     let mut csv = String::from("quantity,paper_ppasmc,detumble_ppasmc,paper_smc,detumble_smc\n");
@@ -624,7 +634,18 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
         let _ = writeln!(csv, "{},{},{},{},{}", q(r.name), q(r.paper[0]), q(&r.ours[0]), q(r.paper[1]), q(&r.ours[1]));
     }
     std::fs::write(args.out.join("table5.csv"), csv)?;
+    std::fs::write(args.out.join("claims.csv"), detumble::sim::claims::claims_csv(&claims))?;
     write_stdout(&md)?;
-    eprintln!("wrote {}/table5.md, table5.csv and one folder per run", args.out.display());
-    Ok(if reports.iter().any(|r| r.error.is_some()) { 1 } else { 0 })
+    eprintln!("wrote {}/table5.md, table5.csv, claims.csv and one folder per run", args.out.display());
+    let diverged = reports.iter().any(|r| r.error.is_some());
+    if diverged || held < claims.len() {
+        eprintln!(
+            "exit code 1: {}{} of the paper's {} claims not met (see table5.md and docs/reproduction.md)",
+            if diverged { "a run diverged; " } else { "" },
+            claims.len() - held,
+            claims.len()
+        );
+        return Ok(1);
+    }
+    Ok(0)
 }

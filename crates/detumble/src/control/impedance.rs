@@ -79,6 +79,26 @@ impl Impedance {
         (p.force_ref - f_measured - p.damping * dxd - p.stiffness * dx) / p.mass
     }
 
+    /// The acceleration `dx_ddot` [m/s^2] at the current state for the measured force
+    /// `f_measured` [N] (eq. 8 solved for it); also stored in `dx_ddot`.
+    pub fn rate(&mut self, f_measured: f64) -> f64 {
+        self.dx_ddot = self.accel(self.dx, self.dx_dot, f_measured);
+        self.dx_ddot
+    }
+
+    /// Sets the state `(dx, dx_dot)` [m, m/s], stopping it at the limits (`dx` clamped, rate
+    /// zeroed there).
+    pub fn set_state(&mut self, dx: f64, dx_dot: f64) {
+        let [lo, hi] = self.params.limits;
+        if dx < lo || dx > hi {
+            self.dx = dx.clamp(lo, hi);
+            self.dx_dot = 0.0;
+        } else {
+            self.dx = dx;
+            self.dx_dot = dx_dot;
+        }
+    }
+
     /// Advances the filter over `dt` [s] with the measured force `f_measured` [N] held (RK4),
     /// then clamps `dx` to its limits (stopping it there).
     pub fn update(&mut self, f_measured: f64, dt: f64) {

@@ -124,6 +124,26 @@ pub trait JointController {
         }
         self.advance(dt);
     }
+    /// Number of internal states (adaptive estimates) that a multi-stage integrator carries
+    /// as part of the ODE state (0 for memoryless laws).
+    fn internal_len(&self) -> usize {
+        0
+    }
+    /// Writes the internal states into `x` (`internal_len` values).
+    fn internal_state(&self, _x: &mut [f64]) {}
+    /// Writes the internal states' time derivatives at the last `linearize` into `r`.
+    fn internal_rate(&self, _r: &mut [f64]) {}
+    /// Sets the internal states from `x`, projected onto their admissible set.
+    fn set_internal_state(&mut self, _x: &[f64]) {}
+    /// For DOF `k`, an internal state `z` that enters the command as `Q = ... - z` (an
+    /// integral action), as `(its index in the internal states, dz_dot/de, dz_dot/de_dot)` at
+    /// the last `linearize` (small-error slopes), so that an implicit integrator can hold the
+    /// integral loop's stiffness; `None` if there is none.
+    fn integral_feedback(&self, _k: usize) -> Option<(usize, f64, f64)> {
+        None
+    }
+    /// Resets the clamp-event counter to `n` (a multi-stage integrator counts each step once).
+    fn set_clamp_events(&mut self, _n: u64) {}
     /// Sliding variables of the last update.
     fn sliding(&self) -> &[f64];
     /// How many (DOF, update) pairs had their error clamped at the funnel margin (0 for

@@ -265,6 +265,44 @@ impl JointController for Ppasmc {
         }
     }
 
+    /// `[beta_hat; f_hat]`.
+    fn internal_len(&self) -> usize {
+        2 * self.gains.len()
+    }
+
+    fn internal_state(&self, x: &mut [f64]) {
+        let n = self.gains.len();
+        x[..n].copy_from_slice(&self.beta_hat);
+        x[n..2 * n].copy_from_slice(&self.f_hat);
+    }
+
+    fn internal_rate(&self, r: &mut [f64]) {
+        let n = self.gains.len();
+        for k in 0..n {
+            r[k] = self.last[k].beta_hat_dot;
+            r[n + k] = self.last[k].f_hat_dot;
+        }
+    }
+
+    fn set_internal_state(&mut self, x: &[f64]) {
+        let n = self.gains.len();
+        for k in 0..n {
+            self.beta_hat[k] = x[k].clamp(self.beta_min[k], self.beta_max[k]);
+            self.f_hat[k] = x[n + k];
+        }
+    }
+
+    /// `f_hat_dot = -gamma_f C s` with `s ~ C (lambda e + e_dot)` near zero error.
+    fn integral_feedback(&self, k: usize) -> Option<(usize, f64, f64)> {
+        let g = &self.gains[k];
+        let c = self.last[k].transformed.c;
+        Some((self.gains.len() + k, -g.gamma_f * c * c * g.lambda, -g.gamma_f * c * c))
+    }
+
+    fn set_clamp_events(&mut self, n: u64) {
+        self.clamp_events = n;
+    }
+
     fn sliding(&self) -> &[f64] {
         &self.s
     }

@@ -315,7 +315,20 @@ impl Reduction {
                 m_tree[(j, i)]
             }
         };
-        let slope = |k: usize| self.followers[k].function.eval(q_r[self.followers[k].driver_red_q]).1;
+        // each follower's slope g'(x) once (no allocation: a stack buffer for up to 32
+        // followers, evaluated on demand beyond)
+        const BUF: usize = 32;
+        let mut buf = [0.0; BUF];
+        for (k, f) in self.followers.iter().enumerate().take(BUF) {
+            buf[k] = f.function.slopes(q_r[f.driver_red_q]).0;
+        }
+        let slope = |k: usize| {
+            if k < BUF {
+                buf[k]
+            } else {
+                self.followers[k].function.slopes(q_r[self.followers[k].driver_red_q]).0
+            }
+        };
         let n = self.nv();
         for a in 0..n {
             for b in 0..=a {

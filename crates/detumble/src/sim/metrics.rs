@@ -30,6 +30,15 @@ pub struct Summary {
     pub force_in_contact: [f64; 3],
     /// See `force_in_contact`.
     pub torque_in_contact: [f64; 3],
+    /// Peak |torque_y| on the target (about its CoM, world) from first contact to the end [N m]
+    /// (NaN if no contact).
+    pub torque_y_peak: f64,
+    /// Mean |torque_y| on the target (about its CoM, world) over samples after first contact in
+    /// which any tip touches [N m].
+    pub torque_y_mean_abs: f64,
+    /// Mean magnitude |(force_x, force_y, force_z)| of the resultant contact force on the target,
+    /// world, over samples in which any tip touches [N].
+    pub force_in_contact_norm_mean: f64,
     /// Mean |tracking error| of arm 1's seven joints over the metric window [deg] (row 5).
     pub joint_error_mean_deg: [f64; 7],
     /// Mean |x_c error| of each effector over the window [m].
@@ -57,6 +66,10 @@ pub struct Summary {
     pub final_omega_vec: [f64; 3],
     /// Transverse rate sqrt(omega_x^2 + omega_z^2) at the end [deg/s] (nutation).
     pub final_nutation: f64,
+    /// Target world omega_y at the first sample [deg/s].
+    pub omega_y_initial: f64,
+    /// Target world omega_y at the last sample [deg/s].
+    pub omega_y_final: f64,
     /// The window used for rows 5 and 6 [s].
     pub window: [f64; 2],
 }
@@ -165,6 +178,17 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
     };
     let force_in_contact = std::array::from_fn(|d| mean_of(["force_x", "force_y", "force_z"][d], &any));
     let torque_in_contact = std::array::from_fn(|d| mean_of(["torque_x", "torque_y", "torque_z"][d], &any));
+    let torque_y_peak = if after.is_empty() {
+        f64::NAN
+    } else {
+        let c = col(r, "torque_y");
+        after.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
+    };
+    let torque_y_mean_abs = mean_abs_of("torque_y", &any);
+    let force_in_contact_norm_mean = {
+        let f: Vec<&[f64]> = ["force_x", "force_y", "force_z"].iter().map(|c| col(r, c)).collect();
+        mean(any.iter().map(|&i| (f[0][i] * f[0][i] + f[1][i] * f[1][i] + f[2][i] * f[2][i]).sqrt()))
+    };
     // rows 5, 6 over the window
     let joint_error_mean_deg = std::array::from_fn(|k| mean_abs_of(&format!("arm1_e{}", k + 1), &in_win).to_degrees());
     let xc_error_mean = std::array::from_fn(|a| mean_abs_of(&format!("arm{}_e_xc", a + 1), &in_win));
@@ -208,6 +232,9 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         normal_force_mean,
         force_in_contact,
         torque_in_contact,
+        torque_y_peak,
+        torque_y_mean_abs,
+        force_in_contact_norm_mean,
         joint_error_mean_deg,
         xc_error_mean,
         xc_error_peak,
@@ -221,6 +248,8 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         final_omega: (w_end[0] * w_end[0] + w_end[1] * w_end[1] + w_end[2] * w_end[2]).sqrt(),
         final_omega_vec: w_end,
         final_nutation: (w_end[0] * w_end[0] + w_end[2] * w_end[2]).sqrt(),
+        omega_y_initial: wy.first().copied().unwrap_or(f64::NAN),
+        omega_y_final: wy[n - 1],
         window,
     }
 }

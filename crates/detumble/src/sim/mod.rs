@@ -9,6 +9,7 @@
 pub mod scenario;
 pub mod record;
 pub mod metrics;
+pub mod claims;
 pub mod builtin;
 pub mod output;
 
@@ -56,11 +57,22 @@ pub enum SimError {
     },
 }
 
+/// Largest number of per-arm internal states a multi-stage integrator carries (impedance 2,
+/// force filter 1, controller up to 2 x 8).
+const MAX_INTERNAL: usize = 24;
+
 /// Per-arm control state.
 struct ArmControl {
     controller: Box<dyn JointController + Send>,
     impedance: Impedance,
     force_filtered: f64,
+    /// rate of the force filter at the last continuous evaluation [N/s]
+    force_rate: f64,
+    /// multi-stage integrators: internal states at the step start and their stage-1 rates
+    /// (`[dx, dx_dot, force_filtered, controller states...]`)
+    x_start: [f64; MAX_INTERNAL],
+    rate1: [f64; MAX_INTERNAL],
+    rate2: [f64; MAX_INTERNAL],
     wrist: WristFollowing,
     hold: [f64; 8],
     /// joint-1..4 change per metre of axial adjustment (undeformable effector)
@@ -79,6 +91,35 @@ struct ArmControl {
     p_h0: Vec3,
     c0: Vec3,
     face_sign: f64,
+}
+
+impl ArmControl {
+    /// Number of internal states: impedance `(dx, dx_dot)`, the force filter, the controller's.
+    fn internal_len(&self) -> usize {
+        3 + self.controller.internal_len()
+    }
+
+    fn internal_state(&self, x: &mut [f64]) {
+        x[0] = self.impedance.dx;
+        x[1] = self.impedance.dx_dot;
+        x[2] = self.force_filtered;
+        self.controller.internal_state(&mut x[3..self.internal_len()]);
+    }
+
+    /// Rates at the last continuous evaluation (`control_rates`).
+    fn internal_rate(&self, r: &mut [f64]) {
+        r[0] = self.impedance.dx_dot;
+        r[1] = self.impedance.dx_ddot;
+        r[2] = self.force_rate;
+        self.controller.internal_rate(&mut r[3..self.internal_len()]);
+    }
+
+    fn set_internal_state(&mut self, x: &[f64]) {
+        self.impedance.set_state(x[0], x[1]);
+        self.force_filtered = x[2];
+        let n = self.internal_len();
+        self.controller.set_internal_state(&x[3..n]);
+    }
 }
 
 /// A running simulation: immutable models, caller-visible state, preallocated workspaces.
@@ -139,6 +180,16 @@ pub struct Simulation {
     control_every: u64,
     record_every: u64,
     xc_schedule: Quintic,
+    // Rosenbrock workspace: mass matrix and W factor of stage 1, controller slope diagonals
+    m_start: nalgebra::DMatrix<f64>,
+    w_factor: nalgebra::DMatrix<f64>,
+    slope_k: Vec<f64>,
+    slope_d: Vec<f64>,
+    /// integral-state slopes `dz_dot/dq`, `dz_dot/dv` per DOF and the state's internal index
+    slope_za: Vec<f64>,
+    slope_zb: Vec<f64>,
+    z_index: Vec<Option<(usize, usize)>>,
+    scratch_nv: Vec<f64>,
 }
 
 fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -270,6 +321,10 @@ impl Simulation {
                 controller,
                 impedance: Impedance::new(scenario.impedance),
                 force_filtered: 0.0,
+                force_rate: 0.0,
+                x_start: [0.0; MAX_INTERNAL],
+                rate1: [0.0; MAX_INTERNAL],
+                rate2: [0.0; MAX_INTERNAL],
                 wrist,
                 hold,
                 arm_per_metre: [dq[0], dq[1], dq[2], dq[3]],
@@ -287,8 +342,9 @@ impl Simulation {
         let base_hold = (Vec3::new(q[0], q[1], q[2]), quat_to_matrix(&q[3..7]));
         let (nq, nv) = (red.nq(), red.nv());
         let n_tips = contact.tips.len();
-        let control_every = (ctl.dt / scenario.dt).round() as u64;
-        let record_every = (scenario.record_dt / ctl.dt).round() as u64;
+        // continuous control evaluates the controllers at every plant step
+        let control_every = if scenario.integrator.is_continuous() { 1 } else { (ctl.dt / scenario.dt).round() as u64 };
+        let record_every = (scenario.record_dt / (control_every as f64 * scenario.dt)).round() as u64;
         let xc_schedule = Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: xc0, x1: plan.xc_desired };
         Ok(Simulation {
             t: 0.0,
@@ -318,6 +374,14 @@ impl Simulation {
             control_every,
             record_every,
             xc_schedule,
+            m_start: nalgebra::DMatrix::zeros(nv, nv),
+            w_factor: nalgebra::DMatrix::zeros(nv, nv),
+            slope_k: vec![0.0; nv],
+            slope_d: vec![0.0; nv],
+            slope_za: vec![0.0; nv],
+            slope_zb: vec![0.0; nv],
+            z_index: vec![None; nv],
+            scratch_nv: vec![0.0; nv],
             ref_data: Data::new(model),
             ref_q: q.clone(),
             ref_q_tree: vec![0.0; model.nq()],
@@ -444,14 +508,8 @@ impl Simulation {
     /// step instead of advanced, and `dt` is the plant step.
     fn control(&mut self, continuous: bool) {
         let dt = if continuous { self.scenario.dt } else { self.scenario.control.dt };
-        let t = self.t;
-        let eff = &self.robot.effector;
         let tau_f = self.scenario.control.force_filter;
-        let plan = self.scenario.effector;
-        let measured_arm = self.scenario.control.wrist_on_measured_arm;
-        let wt = &self.tdata.world_from_body[0];
-        let omega_w = wt.rot * Vec3::new(self.vt[0], self.vt[1], self.vt[2]);
-        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
+        for (a, arm) in self.arms.iter_mut().enumerate() {
             // measured total normal force of this effector, filtered
             let fp: f64 = self.records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum();
             arm.force_filtered = if tau_f > 0.0 {
@@ -460,6 +518,41 @@ impl Simulation {
                 fp
             };
             arm.impedance.update(arm.force_filtered, dt);
+        }
+        self.control_law(false, if continuous { None } else { Some(dt) });
+    }
+
+    /// Continuous-time control at the current (or stage) state without advancing anything:
+    /// the force filter's and impedance filter's rates from their present states, then the
+    /// references and the linearized laws (commands, slopes, internal-state rates).
+    fn control_rates(&mut self, use_stage_state: bool) {
+        let tau_f = self.scenario.control.force_filter;
+        let recs = if use_stage_state { &self.stage_records } else { &self.records };
+        for (a, arm) in self.arms.iter_mut().enumerate() {
+            let fp: f64 = recs[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum();
+            if tau_f > 0.0 {
+                arm.force_rate = (fp - arm.force_filtered) / tau_f;
+            } else {
+                arm.force_filtered = fp;
+                arm.force_rate = 0.0;
+            }
+            arm.impedance.rate(arm.force_filtered);
+        }
+        self.control_law(use_stage_state, None);
+    }
+
+    /// References (impedance-adjusted drive, wrist following, held joints) and the control
+    /// laws at the current or stage state: `sampled = Some(dt)` runs a zero-order-hold update
+    /// over `dt`, `None` linearizes (commands and slopes) for continuous control.
+    fn control_law(&mut self, use_stage_state: bool, sampled: Option<f64>) {
+        let t = self.t;
+        let eff = &self.robot.effector;
+        let plan = self.scenario.effector;
+        let measured_arm = self.scenario.control.wrist_on_measured_arm;
+        let (q, v, vt) = if use_stage_state { (&self.xq, &self.xv, &self.xvt) } else { (&self.q, &self.v, &self.vt) };
+        let wt = &self.tdata.world_from_body[0];
+        let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
+        for (arm, idx) in self.arms.iter_mut().zip(&self.robot.arms) {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
             // references: joints 1-4 held (or moved along the axis), wrist following, drive
             for k in 0..4 {
@@ -477,14 +570,14 @@ impl Simulation {
                 // face centre and its rates (the target's own acceleration neglected)
                 let r = wt.rot * Vec3::new(0.0, arm.face_sign * self.target.half_size.y, 0.0);
                 let c = wt.trans + r;
-                let v_origin = wt.rot * Vec3::new(self.vt[3], self.vt[4], self.vt[5]);
+                let v_origin = wt.rot * Vec3::new(vt[3], vt[4], vt[5]);
                 let cd = v_origin + omega_w.cross(&r);
                 let cdd = omega_w.cross(&omega_w.cross(&r));
                 let goal = arm.wrist.pose_goal(&n, &nd, &ndd, &c, &cd, &cdd, &arm.p_h0, &arm.c0);
                 let refs = full_pose_references(
                     &self.robot,
                     idx,
-                    &self.q,
+                    q,
                     &mut arm.full_ref,
                     &goal,
                     &mut FullWork {
@@ -515,15 +608,16 @@ impl Simulation {
             let mut xrdd = [0.0; 8];
             for k in 0..8 {
                 let (r, rd, rdd) = arm.reference[k];
-                e[k] = r - self.q[idx.coords[k]];
-                ed[k] = rd - self.v[idx.dofs[k]];
+                e[k] = r - q[idx.coords[k]];
+                ed[k] = rd - v[idx.dofs[k]];
                 xrdd[k] = rdd;
             }
             arm.error = e;
-            if continuous {
-                arm.controller.linearize(t, &e, &ed, &xrdd, &mut arm.command, &mut arm.slope_e, &mut arm.slope_edot);
-            } else {
-                arm.controller.update(t, dt, &e, &ed, &xrdd, &mut arm.command);
+            match sampled {
+                None => {
+                    arm.controller.linearize(t, &e, &ed, &xrdd, &mut arm.command, &mut arm.slope_e, &mut arm.slope_edot)
+                }
+                Some(dt) => arm.controller.update(t, dt, &e, &ed, &xrdd, &mut arm.command),
             }
         }
     }
@@ -544,6 +638,8 @@ impl Simulation {
         let dt = self.scenario.dt;
         if self.scenario.integrator == IntegratorKind::LinearlyImplicit {
             self.step_implicit(recorder)?;
+        } else if self.scenario.integrator == IntegratorKind::Rosenbrock2 {
+            self.step_rosenbrock(recorder)?;
         } else {
             // stage 1 at the current state also yields the step's contact records
             self.rates(0, false, true)?;
@@ -560,7 +656,7 @@ impl Simulation {
             }
         }
         match self.scenario.integrator {
-            IntegratorKind::LinearlyImplicit => {}
+            IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 => {}
             IntegratorKind::SemiImplicitEuler => {
                 for k in 0..self.v.len() {
                     self.v[k] += dt * self.kv[0][k];
@@ -661,15 +757,7 @@ impl Simulation {
         for a in &self.arms {
             finite("robot.command", &a.command, t)?;
         }
-        // the new commands replace the held ones in tau (end stops kept)
-        let eff = &self.robot.effector;
-        for (arm, idx) in self.arms.iter().zip(&self.robot.arms) {
-            for k in 0..8 {
-                self.tau[idx.dofs[k]] = arm.command[k];
-            }
-            let (x, xd) = (self.q[idx.coords[7]], self.v[idx.dofs[7]]);
-            self.tau[idx.dofs[7]] += end_stop(x, xd, eff.xc_min, eff.xc_max);
-        }
+        self.apply_commands(false);
         if let Some(r) = recorder {
             r.push(self);
         }
@@ -722,6 +810,223 @@ impl Simulation {
         Joint::Free.integrate(&qt0, &vb, &mut self.qt);
         for a in &mut self.arms {
             a.controller.advance(dt);
+        }
+        Ok(())
+    }
+
+    /// Writes the arms' current commands into `tau` (drive end stops added) at the current or
+    /// stage state.
+    fn apply_commands(&mut self, use_stage_state: bool) {
+        let (q, v) = if use_stage_state { (&self.xq, &self.xv) } else { (&self.q, &self.v) };
+        let eff = &self.robot.effector;
+        for (arm, idx) in self.arms.iter().zip(&self.robot.arms) {
+            for k in 0..8 {
+                self.tau[idx.dofs[k]] = arm.command[k];
+            }
+            let (x, xd) = (q[idx.coords[7]], v[idx.dofs[7]]);
+            self.tau[idx.dofs[7]] += end_stop(x, xd, eff.xc_min, eff.xc_max);
+        }
+    }
+
+    /// One step of the two-stage Rosenbrock-W method ROS2 (Verwer, Spee, Blom and Hundsdorfer,
+    /// SIAM J. Sci. Comput. 20, 1999), gamma = 1 + 1/sqrt(2): second order whatever the
+    /// approximate Jacobian, L-stable in the part it holds. The Jacobian kept is the
+    /// controllers' feedback, `dQ/dq = -K`, `dQ/dv = -D` (diagonal), so with
+    /// `W = M + gamma h D + (gamma h)^2 K` (factored once per step):
+    /// `W k_v = M f_v - gamma h K f_q`, `k_q = f_q + gamma h k_v`, where stage 1 has
+    /// `f = (v, M^-1 (tau - h))` at `y_n` and stage 2 `f(y_n + h k1) - 2 k1`;
+    /// `y_n+1 = y_n + h (3/2 k1 + 1/2 k2)` (configurations on the free joints' SE(3)). The
+    /// target, the impedance and force filters and the adaptive estimates are outside the
+    /// Jacobian, where the method reduces to Heun's.
+    fn step_rosenbrock(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+        const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+        let t = self.t;
+        let h = self.scenario.dt;
+        let gh = GAMMA * h;
+        let nv = self.v.len();
+        // ---- stage 1 at y_n
+        let f_target = self.forces(false, true);
+        self.control_rates(false);
+        for a in &self.arms {
+            finite("robot.command", &a.command, t)?;
+        }
+        self.apply_commands(false);
+        if let Some(r) = recorder {
+            r.push(self);
+        }
+        let clamp_counts: [u64; 2] = std::array::from_fn(|a| self.arms[a].controller.clamp_events());
+        self.slope_k.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_d.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_za.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_zb.iter_mut().for_each(|x| *x = 0.0);
+        self.z_index.iter_mut().for_each(|x| *x = None);
+        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
+            for k in 0..8 {
+                let d = idx.dofs[k];
+                self.slope_k[d] = arm.slope_e[k];
+                self.slope_d[d] = arm.slope_edot[k];
+                // e = x_r - x: dz_dot/dq = -dz_dot/de
+                if let Some((iz, ze, zed)) = arm.controller.integral_feedback(k) {
+                    self.slope_za[d] = -ze;
+                    self.slope_zb[d] = -zed;
+                    self.z_index[d] = Some((a, 3 + iz));
+                }
+            }
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            arm.internal_state(&mut x[..n]);
+            arm.x_start = x;
+            let mut r = [0.0; MAX_INTERNAL];
+            arm.internal_rate(&mut r[..n]);
+            arm.rate1 = r;
+        }
+        let model = &self.robot.model;
+        let tree = model.reduction().dof_tree();
+        reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
+        self.m_start.copy_from(&self.rdata.mass_matrix_r);
+        self.w_factor.copy_from(&self.rdata.mass_matrix_r);
+        for d in 0..nv {
+            let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
+            self.w_factor[(d, d)] += gh * self.slope_d[d] + gh * gh * (self.slope_k[d] + zb + gh * za);
+        }
+        crate::dynamics::cholesky::ltdl_in_place(&mut self.w_factor, tree)
+            .map_err(|source| SimError::Dynamics { t, source })?;
+        // k1: kv[0] (velocity part), kv[1] (configuration part, tangent)
+        // W k_v = M r_v - gamma h (K + gamma h a) r_q - gamma h r_z, with the integral states
+        // z in the implicit part: k_z = r_z + gamma h (a k_q + b k_v)
+        for d in 0..nv {
+            let r_z = self.z_index[d].map_or(0.0, |(a, i)| self.arms[a].rate1[i]);
+            self.kv[0][d] = self.tau[d]
+                - self.rdata.bias_r[d]
+                - gh * (self.slope_k[d] + gh * self.slope_za[d]) * self.v[d]
+                - gh * r_z;
+        }
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[0]);
+        for d in 0..nv {
+            self.kv[1][d] = self.v[d] + gh * self.kv[0][d];
+            if let Some((a, i)) = self.z_index[d] {
+                self.arms[a].rate1[i] += gh * (self.slope_za[d] * self.kv[1][d] + self.slope_zb[d] * self.kv[0][d]);
+            }
+        }
+        let at = aba(
+            &self.target.model,
+            &mut self.tdata,
+            &self.qt,
+            &self.vt,
+            &[0.0; 6],
+            Some(std::slice::from_ref(&f_target)),
+        );
+        self.kvt[0].copy_from_slice(at.as_slice());
+        // ---- stage state y_n + h k1
+        let mut step = [0.0; 6];
+        for k in 0..6 {
+            step[k] = h * self.kv[1][k];
+        }
+        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
+        Joint::Free.integrate(&qb, &step, &mut self.xq[..7]);
+        for k in 7..self.q.len() {
+            self.xq[k] = self.q[k] + h * self.kv[1][k - 1];
+        }
+        for d in 0..nv {
+            self.xv[d] = self.v[d] + h * self.kv[0][d];
+        }
+        for k in 0..6 {
+            step[k] = h * self.vt[k];
+            self.xvt[k] = self.vt[k] + h * self.kvt[0][k];
+        }
+        Joint::Free.integrate(&self.qt, &step, &mut self.xqt);
+        for arm in self.arms.iter_mut() {
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            for k in 0..n {
+                x[k] = arm.x_start[k] + h * arm.rate1[k];
+            }
+            arm.set_internal_state(&x[..n]);
+        }
+        // ---- stage 2 at t + h
+        self.t = t + h;
+        let f_target2 = self.forces(true, false);
+        self.control_rates(true);
+        self.t = t;
+        for a in &self.arms {
+            finite("robot.command", &a.command, t + h)?;
+        }
+        self.apply_commands(true);
+        let model = &self.robot.model;
+        let tree = model.reduction().dof_tree();
+        reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.xq, &self.xv, Some(&self.f_robot));
+        self.rdata.chol_r.copy_from(&self.rdata.mass_matrix_r);
+        crate::dynamics::cholesky::ltdl_in_place(&mut self.rdata.chol_r, tree)
+            .map_err(|source| SimError::Dynamics { t: t + h, source })?;
+        for d in 0..nv {
+            self.scratch_nv[d] = self.tau[d] - self.rdata.bias_r[d];
+        }
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.rdata.chol_r, tree, &mut self.scratch_nv);
+        // f2 = f(y_s) - 2 k1: velocity part into scratch, configuration part into kv[3]
+        for d in 0..nv {
+            self.scratch_nv[d] -= 2.0 * self.kv[0][d];
+            self.kv[3][d] = self.xv[d] - 2.0 * self.kv[1][d];
+        }
+        // internal states: k2 = f(y_s) - 2 k1 (plus the implicit correction of z below)
+        for arm in self.arms.iter_mut() {
+            let n = arm.internal_len();
+            let mut r2 = [0.0; MAX_INTERNAL];
+            arm.internal_rate(&mut r2[..n]);
+            for k in 0..n {
+                arm.rate2[k] = r2[k] - 2.0 * arm.rate1[k];
+            }
+        }
+        // W k2_v = M_n f2_v - gamma h (K + gamma h a) f2_q - gamma h f2_z
+        for i in 0..nv {
+            let mut s = 0.0;
+            for j in 0..nv {
+                s += self.m_start[(i, j)] * self.scratch_nv[j];
+            }
+            let r_z = self.z_index[i].map_or(0.0, |(a, k)| self.arms[a].rate2[k]);
+            self.kv[2][i] = s - gh * (self.slope_k[i] + gh * self.slope_za[i]) * self.kv[3][i] - gh * r_z;
+        }
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[2]);
+        for d in 0..nv {
+            self.kv[3][d] += gh * self.kv[2][d];
+            if let Some((a, i)) = self.z_index[d] {
+                self.arms[a].rate2[i] += gh * (self.slope_za[d] * self.kv[3][d] + self.slope_zb[d] * self.kv[2][d]);
+            }
+        }
+        let at = aba(
+            &self.target.model,
+            &mut self.tdata,
+            &self.xqt,
+            &self.xvt,
+            &[0.0; 6],
+            Some(std::slice::from_ref(&f_target2)),
+        );
+        self.kvt[1].copy_from_slice(at.as_slice());
+        // ---- combine: y_n+1 = y_n + h (3/2 k1 + 1/2 k2); Heun's for the explicit parts
+        for d in 0..nv {
+            self.scratch_nv[d] = h * (1.5 * self.kv[1][d] + 0.5 * self.kv[3][d]);
+            self.v[d] += h * (1.5 * self.kv[0][d] + 0.5 * self.kv[2][d]);
+        }
+        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
+        let mut dq6 = [0.0; 6];
+        dq6.copy_from_slice(&self.scratch_nv[..6]);
+        Joint::Free.integrate(&qb, &dq6, &mut self.q[..7]);
+        for k in 7..self.q.len() {
+            self.q[k] += self.scratch_nv[k - 1];
+        }
+        for k in 0..6 {
+            step[k] = 0.5 * h * (self.vt[k] + self.xvt[k]);
+            self.vt[k] += 0.5 * h * (self.kvt[0][k] + self.kvt[1][k]);
+        }
+        let qt0 = self.qt;
+        Joint::Free.integrate(&qt0, &step, &mut self.qt);
+        for (a, arm) in self.arms.iter_mut().enumerate() {
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            for k in 0..n {
+                x[k] = arm.x_start[k] + h * (1.5 * arm.rate1[k] + 0.5 * arm.rate2[k]);
+            }
+            arm.set_internal_state(&x[..n]);
+            arm.controller.set_clamp_events(clamp_counts[a]);
         }
         Ok(())
     }

@@ -65,8 +65,8 @@ pub struct ControlParams {
     /// `smc` or `ppasmc`.
     pub kind: ControllerKind,
     /// Controller sample period [s] for the sampled integrators (zero-order hold; default
-    /// 1e-3). The default linearly implicit integrator evaluates the controllers at every plant
-    /// step instead (continuous control).
+    /// 1e-3). The continuous integrators (the default `rosenbrock2`, `linearly_implicit`)
+    /// evaluate the controllers at every plant step instead and ignore it.
     pub dt: f64,
     /// SMC gains of the seven arm joints.
     pub smc_arm: SmcGains,
@@ -150,10 +150,23 @@ pub enum IntegratorKind {
     /// step implicitly through its slopes, so Table 4's gains on the mass-matrix diagonal stay
     /// stable; contact and base hold are explicit. First order.
     LinearlyImplicit,
+    /// Two-stage Rosenbrock-W method ROS2 with the controllers evaluated at both stages
+    /// (continuous-time control): the controllers' stiff feedback is in the method's matrix,
+    /// contact, dynamics, filters and adaptive estimates are explicit. Second order, two
+    /// evaluations per step.
+    Rosenbrock2,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,
     /// Semi-implicit (symplectic) Euler: one evaluation per step, first order.
     SemiImplicitEuler,
+}
+
+impl IntegratorKind {
+    /// Whether the controllers run in continuous time (evaluated at every plant step and
+    /// integrated with the plant) rather than sampled with a zero-order hold.
+    pub fn is_continuous(self) -> bool {
+        matches!(self, IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2)
+    }
 }
 
 /// A complete run description.
@@ -166,11 +179,12 @@ pub struct Scenario {
     pub description: String,
     /// Simulated time [s].
     pub duration: f64,
-    /// Plant integration step [s] (must divide `control.dt`).
+    /// Plant integration step [s] (default 2e-3; with a sampled integrator it must divide
+    /// `control.dt`).
     pub dt: f64,
     /// Integrator.
     pub integrator: IntegratorKind,
-    /// Recording interval [s] (a multiple of `control.dt`).
+    /// Recording interval [s] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
     pub record_dt: f64,
     /// Stop early once the target's |omega| falls below this [deg/s] (none by default).
     pub stop_omega_deg: Option<f64>,
@@ -196,8 +210,8 @@ impl Default for Scenario {
             name: "ppasmc".into(),
             description: "Simulation 2: PPASMC, deformable effectors, 900 s".into(),
             duration: 900.0,
-            dt: 1e-3,
-            integrator: IntegratorKind::LinearlyImplicit,
+            dt: 2e-3,
+            integrator: IntegratorKind::Rosenbrock2,
             record_dt: 0.01,
             stop_omega_deg: None,
             robot: RobotParams::default(),
@@ -230,15 +244,22 @@ impl Scenario {
         pos("dt", self.dt)?;
         pos("record_dt", self.record_dt)?;
         pos("control.dt", self.control.dt)?;
-        let ratio = self.control.dt / self.dt;
-        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
-            return Err(bad("dt", format!("must divide control.dt = {} s, got {} s", self.control.dt, self.dt)));
-        }
-        let ratio = self.record_dt / self.control.dt;
+        // sampled control: dt | control.dt | record_dt; continuous control: dt | record_dt
+        let period = if self.integrator.is_continuous() {
+            self.dt
+        } else {
+            let ratio = self.control.dt / self.dt;
+            if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+                return Err(bad("dt", format!("must divide control.dt = {} s, got {} s", self.control.dt, self.dt)));
+            }
+            self.control.dt
+        };
+        let (what, ratio) =
+            (if self.integrator.is_continuous() { "dt" } else { "control.dt" }, self.record_dt / period);
         if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
             return Err(bad(
                 "record_dt",
-                format!("must be a multiple of control.dt = {} s, got {} s", self.control.dt, self.record_dt),
+                format!("must be a multiple of {what} = {period} s, got {} s", self.record_dt),
             ));
         }
         if let Some(w) = self.stop_omega_deg {
