@@ -73,6 +73,9 @@ struct ArmControl {
     x_start: [f64; MAX_INTERNAL],
     rate1: [f64; MAX_INTERNAL],
     rate2: [f64; MAX_INTERNAL],
+    /// BDF2 history: internal states at the previous step and at the current one
+    x_prev: [f64; MAX_INTERNAL],
+    x_now: [f64; MAX_INTERNAL],
     wrist: WristFollowing,
     hold: [f64; 8],
     /// joint-1..4 change per metre of axial adjustment (undeformable effector)
@@ -190,6 +193,15 @@ pub struct Simulation {
     slope_zb: Vec<f64>,
     z_index: Vec<Option<(usize, usize)>>,
     scratch_nv: Vec<f64>,
+    // BDF2 history: the last step's configuration increment (tangent at the current state) and
+    // the previous velocities, robot and target; whether they are valid
+    dq_prev: Vec<f64>,
+    v_prev: Vec<f64>,
+    dqt_prev: [f64; 6],
+    vt_prev: [f64; 6],
+    history: bool,
+    /// which tips touched at the last step (bit k: tip k)
+    contact_mask: u64,
 }
 
 fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -325,6 +337,8 @@ impl Simulation {
                 x_start: [0.0; MAX_INTERNAL],
                 rate1: [0.0; MAX_INTERNAL],
                 rate2: [0.0; MAX_INTERNAL],
+                x_prev: [0.0; MAX_INTERNAL],
+                x_now: [0.0; MAX_INTERNAL],
                 wrist,
                 hold,
                 arm_per_metre: [dq[0], dq[1], dq[2], dq[3]],
@@ -382,6 +396,12 @@ impl Simulation {
             slope_zb: vec![0.0; nv],
             z_index: vec![None; nv],
             scratch_nv: vec![0.0; nv],
+            dq_prev: vec![0.0; nv],
+            v_prev: vec![0.0; nv],
+            dqt_prev: [0.0; 6],
+            vt_prev: [0.0; 6],
+            history: false,
+            contact_mask: 0,
             ref_data: Data::new(model),
             ref_q: q.clone(),
             ref_q_tree: vec![0.0; model.nq()],
@@ -640,6 +660,20 @@ impl Simulation {
             self.step_implicit(recorder)?;
         } else if self.scenario.integrator == IntegratorKind::Rosenbrock2 {
             self.step_rosenbrock(recorder)?;
+        } else if self.scenario.integrator == IntegratorKind::Bdf2 {
+            // the start and every recorded step by ROS2 (its stage 1 is the state itself)
+            if recorder.is_some() || !self.history {
+                self.step_rosenbrock(recorder)?;
+            } else {
+                self.step_bdf2()?;
+            }
+            // restart after a contact event (a tip touching or leaving): a multistep method must
+            // not extrapolate across the kink
+            let mask = self.records.iter().enumerate().fold(0u64, |m, (k, r)| m | (u64::from(r.in_contact) << k));
+            if mask != self.contact_mask {
+                self.history = false;
+                self.contact_mask = mask;
+            }
         } else {
             // stage 1 at the current state also yields the step's contact records
             self.rates(0, false, true)?;
@@ -656,7 +690,7 @@ impl Simulation {
             }
         }
         match self.scenario.integrator {
-            IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 => {}
+            IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 | IntegratorKind::Bdf2 => {}
             IntegratorKind::SemiImplicitEuler => {
                 for k in 0..self.v.len() {
                     self.v[k] += dt * self.kv[0][k];
@@ -828,6 +862,183 @@ impl Simulation {
         }
     }
 
+    /// After a continuous control evaluation: the controllers' slope diagonals `K`, `D` and
+    /// integral slopes per DOF, and per arm the internal states (into `x_start`) and their
+    /// rates (into `rate1`).
+    fn gather_slopes(&mut self) {
+        self.slope_k.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_d.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_za.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_zb.iter_mut().for_each(|x| *x = 0.0);
+        self.z_index.iter_mut().for_each(|x| *x = None);
+        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
+            for k in 0..8 {
+                let d = idx.dofs[k];
+                self.slope_k[d] = arm.slope_e[k];
+                self.slope_d[d] = arm.slope_edot[k];
+                // e = x_r - x: dz_dot/dq = -dz_dot/de
+                if let Some((iz, ze, zed)) = arm.controller.integral_feedback(k) {
+                    self.slope_za[d] = -ze;
+                    self.slope_zb[d] = -zed;
+                    self.z_index[d] = Some((a, 3 + iz));
+                }
+            }
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            arm.internal_state(&mut x[..n]);
+            arm.x_start = x;
+            let mut r = [0.0; MAX_INTERNAL];
+            arm.internal_rate(&mut r[..n]);
+            arm.rate1 = r;
+        }
+    }
+
+    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)` (from `m_start`) into `w_factor`.
+    fn factor_w(&mut self, c: f64, t: f64) -> std::result::Result<(), SimError> {
+        self.w_factor.copy_from(&self.m_start);
+        for d in 0..self.v.len() {
+            let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
+            self.w_factor[(d, d)] += c * self.slope_d[d] + c * c * (self.slope_k[d] + zb + c * za);
+        }
+        let tree = self.robot.model.reduction().dof_tree();
+        crate::dynamics::cholesky::ltdl_in_place(&mut self.w_factor, tree)
+            .map_err(|source| SimError::Dynamics { t, source })
+    }
+
+    /// One step of the linearly implicit two-step BDF2 (a W-method: the stage is evaluated at
+    /// the extrapolated state `y^ = 2 y_n - y_n-1`, `y_n+1 = y^ + D` with
+    /// `(I - 2/3 h J) D = -2/3 (y_n - y_n-1) + 2/3 h f(y^)`, `J` the controllers' feedback as in
+    /// [`Simulation::step_rosenbrock`]): second order whatever `J`, one evaluation per step.
+    /// Configurations are differenced in the tangent space at `y_n` (free joints on SE(3)).
+    /// The explicit parts (target, filters, adaptive estimates) follow the extrapolated BDF2.
+    fn step_bdf2(&mut self) -> std::result::Result<(), SimError> {
+        let t = self.t;
+        let h = self.scenario.dt;
+        let c = 2.0 / 3.0 * h;
+        let nv = self.v.len();
+        // ---- the extrapolated state y^ at t + h
+        let mut u6 = [0.0; 6];
+        u6.copy_from_slice(&self.dq_prev[..6]);
+        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
+        Joint::Free.integrate(&qb, &u6, &mut self.xq[..7]);
+        for k in 7..self.q.len() {
+            self.xq[k] = self.q[k] + self.dq_prev[k - 1];
+        }
+        for d in 0..nv {
+            self.xv[d] = 2.0 * self.v[d] - self.v_prev[d];
+        }
+        Joint::Free.integrate(&self.qt, &self.dqt_prev, &mut self.xqt);
+        for k in 0..6 {
+            self.xvt[k] = 2.0 * self.vt[k] - self.vt_prev[k];
+        }
+        for arm in self.arms.iter_mut() {
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            arm.internal_state(&mut x[..n]);
+            let mut xe = [0.0; MAX_INTERNAL];
+            for k in 0..n {
+                xe[k] = 2.0 * x[k] - arm.x_prev[k];
+            }
+            arm.x_now = x;
+            arm.set_internal_state(&xe[..n]);
+        }
+        self.t = t + h;
+        let f_target = self.forces(true, false);
+        self.control_rates(true);
+        self.t = t;
+        // the step's contact records (for the contact memory and event detection) are those of y^
+        self.records.copy_from_slice(&self.stage_records);
+        self.target_wrench = f_target;
+        for a in &self.arms {
+            finite("robot.command", &a.command, t + h)?;
+        }
+        self.apply_commands(true);
+        // slopes and the rates at y^ (x_start: the extrapolated internal states)
+        self.gather_slopes();
+        let model = &self.robot.model;
+        reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.xq, &self.xv, Some(&self.f_robot));
+        self.m_start.copy_from(&self.rdata.mass_matrix_r);
+        self.factor_w(c, t + h)?;
+        // r_q = -2/3 (u_n - u_n-1) + c v^ (tangent at y_n: u_n = 0, u_n-1 = -dq_prev) -> kv[1]
+        for d in 0..nv {
+            self.kv[1][d] = -2.0 / 3.0 * self.dq_prev[d] + c * self.xv[d];
+            self.scratch_nv[d] = self.v[d] - self.v_prev[d];
+        }
+        // W D_v = -2/3 M (v_n - v_n-1) + c (tau - h) - c (K + c a) r_q - c r_z
+        for i in 0..nv {
+            let mut m_dv = 0.0;
+            for j in 0..nv {
+                m_dv += self.m_start[(i, j)] * self.scratch_nv[j];
+            }
+            let r_z = self.z_index[i].map_or(0.0, |(a, k)| {
+                let arm = &self.arms[a];
+                -2.0 / 3.0 * (arm.x_now[k] - arm.x_prev[k]) + c * arm.rate1[k]
+            });
+            self.kv[0][i] = -2.0 / 3.0 * m_dv + c * (self.tau[i] - self.rdata.bias_r[i])
+                - c * (self.slope_k[i] + c * self.slope_za[i]) * self.kv[1][i]
+                - c * r_z;
+        }
+        let tree = self.robot.model.reduction().dof_tree();
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[0]);
+        // D_q = r_q + c D_v; D_z = r_z + c (a D_q + b D_v)
+        for d in 0..nv {
+            self.kv[1][d] += c * self.kv[0][d];
+        }
+        // ---- the new state
+        for d in 0..nv {
+            self.v_prev[d] = self.v[d];
+            self.v[d] = self.xv[d] + self.kv[0][d];
+            self.dq_prev[d] += self.kv[1][d];
+        }
+        u6.copy_from_slice(&self.dq_prev[..6]);
+        Joint::Free.integrate(&qb, &u6, &mut self.q[..7]);
+        for k in 7..self.q.len() {
+            self.q[k] += self.dq_prev[k - 1];
+        }
+        let at = aba(
+            &self.target.model,
+            &mut self.tdata,
+            &self.xqt,
+            &self.xvt,
+            &[0.0; 6],
+            Some(std::slice::from_ref(&f_target)),
+        );
+        for k in 0..6 {
+            let vt_new = 4.0 / 3.0 * self.vt[k] - 1.0 / 3.0 * self.vt_prev[k] + c * at[k];
+            self.dqt_prev[k] = self.dqt_prev[k] / 3.0 + c * self.xvt[k];
+            self.vt_prev[k] = self.vt[k];
+            self.vt[k] = vt_new;
+        }
+        let qt0 = self.qt;
+        Joint::Free.integrate(&qt0, &self.dqt_prev, &mut self.qt);
+        // internal states: explicit BDF2, except the integral states z in the implicit part,
+        // z_n+1 = z^ + D_z with D_z = r_z + c (a D_q + b D_v)
+        let mut implicit = [[false; MAX_INTERNAL]; 2];
+        for d in 0..nv {
+            if let Some((a, k)) = self.z_index[d] {
+                let arm = &mut self.arms[a];
+                let r_z = -2.0 / 3.0 * (arm.x_now[k] - arm.x_prev[k]) + c * arm.rate1[k];
+                let dz = r_z + c * (self.slope_za[d] * self.kv[1][d] + self.slope_zb[d] * self.kv[0][d]);
+                arm.rate2[k] = 2.0 * arm.x_now[k] - arm.x_prev[k] + dz;
+                implicit[a][k] = true;
+            }
+        }
+        for (a, arm) in self.arms.iter_mut().enumerate() {
+            let n = arm.internal_len();
+            let mut x = [0.0; MAX_INTERNAL];
+            for k in 0..n {
+                x[k] = if implicit[a][k] {
+                    arm.rate2[k]
+                } else {
+                    4.0 / 3.0 * arm.x_now[k] - 1.0 / 3.0 * arm.x_prev[k] + c * arm.rate1[k]
+                };
+            }
+            arm.x_prev = arm.x_now;
+            arm.set_internal_state(&x[..n]);
+        }
+        Ok(())
+    }
+
     /// One step of the two-stage Rosenbrock-W method ROS2 (Verwer, Spee, Blom and Hundsdorfer,
     /// SIAM J. Sci. Comput. 20, 1999), gamma = 1 + 1/sqrt(2): second order whatever the
     /// approximate Jacobian, L-stable in the part it holds. The Jacobian kept is the
@@ -855,31 +1066,7 @@ impl Simulation {
             r.push(self);
         }
         let clamp_counts: [u64; 2] = std::array::from_fn(|a| self.arms[a].controller.clamp_events());
-        self.slope_k.iter_mut().for_each(|x| *x = 0.0);
-        self.slope_d.iter_mut().for_each(|x| *x = 0.0);
-        self.slope_za.iter_mut().for_each(|x| *x = 0.0);
-        self.slope_zb.iter_mut().for_each(|x| *x = 0.0);
-        self.z_index.iter_mut().for_each(|x| *x = None);
-        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
-            for k in 0..8 {
-                let d = idx.dofs[k];
-                self.slope_k[d] = arm.slope_e[k];
-                self.slope_d[d] = arm.slope_edot[k];
-                // e = x_r - x: dz_dot/dq = -dz_dot/de
-                if let Some((iz, ze, zed)) = arm.controller.integral_feedback(k) {
-                    self.slope_za[d] = -ze;
-                    self.slope_zb[d] = -zed;
-                    self.z_index[d] = Some((a, 3 + iz));
-                }
-            }
-            let n = arm.internal_len();
-            let mut x = [0.0; MAX_INTERNAL];
-            arm.internal_state(&mut x[..n]);
-            arm.x_start = x;
-            let mut r = [0.0; MAX_INTERNAL];
-            arm.internal_rate(&mut r[..n]);
-            arm.rate1 = r;
-        }
+        self.gather_slopes();
         let model = &self.robot.model;
         let tree = model.reduction().dof_tree();
         reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
@@ -1004,6 +1191,7 @@ impl Simulation {
         // ---- combine: y_n+1 = y_n + h (3/2 k1 + 1/2 k2); Heun's for the explicit parts
         for d in 0..nv {
             self.scratch_nv[d] = h * (1.5 * self.kv[1][d] + 0.5 * self.kv[3][d]);
+            self.v_prev[d] = self.v[d];
             self.v[d] += h * (1.5 * self.kv[0][d] + 0.5 * self.kv[2][d]);
         }
         let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
@@ -1015,13 +1203,19 @@ impl Simulation {
         }
         for k in 0..6 {
             step[k] = 0.5 * h * (self.vt[k] + self.xvt[k]);
+            self.vt_prev[k] = self.vt[k];
             self.vt[k] += 0.5 * h * (self.kvt[0][k] + self.kvt[1][k]);
         }
         let qt0 = self.qt;
         Joint::Free.integrate(&qt0, &step, &mut self.qt);
+        // history for a following BDF2 step
+        self.dq_prev.copy_from_slice(&self.scratch_nv);
+        self.dqt_prev = step;
+        self.history = true;
         for (a, arm) in self.arms.iter_mut().enumerate() {
             let n = arm.internal_len();
             let mut x = [0.0; MAX_INTERNAL];
+            arm.x_prev = arm.x_start;
             for k in 0..n {
                 x[k] = arm.x_start[k] + h * (1.5 * arm.rate1[k] + 0.5 * arm.rate2[k]);
             }

@@ -65,7 +65,7 @@ pub struct ControlParams {
     /// `smc` or `ppasmc`.
     pub kind: ControllerKind,
     /// Controller sample period [s] for the sampled integrators (zero-order hold; default
-    /// 1e-3). The continuous integrators (the default `rosenbrock2`, `linearly_implicit`)
+    /// 1e-3). The continuous integrators (the default `bdf2`, `rosenbrock2`, `linearly_implicit`)
     /// evaluate the controllers at every plant step instead and ignore it.
     pub dt: f64,
     /// SMC gains of the seven arm joints.
@@ -155,6 +155,11 @@ pub enum IntegratorKind {
     /// contact, dynamics, filters and adaptive estimates are explicit. Second order, two
     /// evaluations per step.
     Rosenbrock2,
+    /// Linearly implicit two-step BDF2 (a W-method evaluated at the extrapolated state), with
+    /// the controllers continuous and their feedback in its matrix like `rosenbrock2`; one
+    /// evaluation per step, second order; the first and every recorded step are taken by
+    /// ROS2 so that records are of the state itself.
+    Bdf2,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,
     /// Semi-implicit (symplectic) Euler: one evaluation per step, first order.
@@ -165,7 +170,7 @@ impl IntegratorKind {
     /// Whether the controllers run in continuous time (evaluated at every plant step and
     /// integrated with the plant) rather than sampled with a zero-order hold.
     pub fn is_continuous(self) -> bool {
-        matches!(self, IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2)
+        matches!(self, IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 | IntegratorKind::Bdf2)
     }
 }
 
@@ -179,7 +184,7 @@ pub struct Scenario {
     pub description: String,
     /// Simulated time [s].
     pub duration: f64,
-    /// Plant integration step [s] (default 2e-3; with a sampled integrator it must divide
+    /// Plant integration step [s] (default 1e-3; with a sampled integrator it must divide
     /// `control.dt`).
     pub dt: f64,
     /// Integrator.
@@ -210,8 +215,8 @@ impl Default for Scenario {
             name: "ppasmc".into(),
             description: "Simulation 2: PPASMC, deformable effectors, 900 s".into(),
             duration: 900.0,
-            dt: 2e-3,
-            integrator: IntegratorKind::Rosenbrock2,
+            dt: 1e-3,
+            integrator: IntegratorKind::Bdf2,
             record_dt: 0.01,
             stop_omega_deg: None,
             robot: RobotParams::default(),
