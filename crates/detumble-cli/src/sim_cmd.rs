@@ -285,7 +285,61 @@ fn compare(
 }
 
 /// Counterparts of the paper's Figs. 15-22, comparing the runs of each study.
+/// Figs. 12 and 13: the performance boundaries over time (the paper's two examples and Table
+/// 4's) and the error transformation `theta(e)` at several widths.
+fn boundary_figures(out: &Path) -> Result<()> {
+    use detumble::control::{Boundary, BoundaryFn, Funnel};
+    let traditional = BoundaryFn::Exponential { alpha0: 0.71, alpha_inf: 0.01, rate: 0.5 };
+    let proposed = BoundaryFn::Gaussian { p1: 0.7, p2: 0.05, p3: 0.1, p4: 0.01 };
+    let curve = |b: &BoundaryFn, label: &str| Series {
+        label: label.into(),
+        points: (0..=600).map(|k| 0.05 * k as f64).map(|t| (t, b.eval(t).0)).collect(),
+        style: Style::Line,
+    };
+    save(
+        &Chart {
+            title: "Fig. 12: performance boundaries".into(),
+            x_label: "time [s]".into(),
+            y_label: "alpha [rad or m]".into(),
+            series: vec![
+                curve(&traditional, "traditional 0.7 exp(-0.5 t) + 0.01"),
+                curve(&proposed, "proposed 0.7 exp(-0.05 (t - 0.1)^2) + 0.01"),
+                curve(&BoundaryFn::PAPER_ARM, "Table 4 p_arm [rad]"),
+                curve(&BoundaryFn::PAPER_CLAW, "Table 4 p_claw [m]"),
+            ],
+            equal_aspect: false,
+        },
+        &out.join("fig12_boundaries"),
+    )?;
+    let funnel = Funnel::default();
+    let series: Vec<Series> = [0.0, 1.0, 2.0, 4.0]
+        .iter()
+        .map(|&t| {
+            let a = traditional.eval(t);
+            Series {
+                label: format!("t = {t} s (alpha = {:.3})", a.0),
+                points: (-99..=99)
+                    .map(|k| 0.0099 * k as f64 * a.0)
+                    .map(|e| (e, funnel.transform(e, 0.0, a).theta))
+                    .collect(),
+                style: Style::Line,
+            }
+        })
+        .collect();
+    save(
+        &Chart {
+            title: "Fig. 13: transformed error under the traditional boundary".into(),
+            x_label: "error e [rad]".into(),
+            y_label: "transformed error theta [-]".into(),
+            series,
+            equal_aspect: false,
+        },
+        &out.join("fig13_transformation"),
+    )
+}
+
 fn paper_figures(recs: &[Recorder], out: &Path) -> Result<()> {
+    boundary_figures(out)?;
     let (p, s, d, u) = (&recs[0], &recs[1], &recs[2], &recs[3]);
     let (wp, ws) = (window_of(p), window_of(s));
     let w = (wp.0.max(ws.0), wp.1.min(ws.1));

@@ -1290,7 +1290,7 @@ fn invalid_parameters_name_their_field() {
         p.validate().unwrap();
     }
     assert_eq!(ContactParams::default().normal, NormalLaw::Linear { stiffness: 1e4, damping: 50.0 });
-    assert_eq!(ContactParams::default().friction, FrictionLaw::Regularized { mu: 0.3, speed: 1e-3 });
+    assert_eq!(ContactParams::default().friction, FrictionLaw::Regularized { mu: 0.08, speed: 1e-3 });
     // tip radii: the index of the offending tip is named
     for radius in [0.0, -0.01, f64::NAN, f64::INFINITY] {
         let tips = vec![

@@ -42,31 +42,90 @@ fn runs_are_bit_identical() {
     }
 }
 
+/// A built-in scenario as shipped.
+fn builtin(name: &str) -> Scenario {
+    let b = detumble::sim::builtin::find(name).expect("built-in scenario");
+    parse_scenario(b.toml, name, &[]).expect("valid built-in scenario")
+}
+
+/// Relative change of `x` against `y` [-].
+fn rel(x: f64, y: f64) -> f64 {
+    (x - y).abs() / y.abs().max(1e-300)
+}
+
+/// The Table 5 metrics of a run as (name, value) pairs. The resultant force on the target is
+/// a difference of two ~0.4 N squeezes that is ideally zero, so it is compared on the scale of
+/// the normal force (divided by effector 1's mean in-contact normal force) rather than on its
+/// own.
+fn table5(m: &metrics::Summary) -> Vec<(String, f64)> {
+    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let f_scale = norm(&m.normal_force_in_contact[0]);
+    let mut out = vec![
+        ("omega_y slope".to_string(), m.angular_acceleration_y),
+        ("displacement range".to_string(), m.displacement_range),
+        ("|F_n| effector 1".to_string(), f_scale),
+        ("|F_n| effector 2".to_string(), norm(&m.normal_force_in_contact[1])),
+        ("|torque| in contact".to_string(), norm(&m.torque_in_contact)),
+        ("torque_y in contact".to_string(), m.torque_in_contact[1]),
+        ("tip-distance range".to_string(), m.tip_distance_range),
+    ];
+    for k in 0..3 {
+        out.push((format!("resultant force {k} / |F_n|"), m.force_in_contact[k] / f_scale));
+    }
+    for (k, e) in m.joint_error_mean_deg.iter().enumerate() {
+        out.push((format!("mean |e| joint {}", k + 1), *e));
+    }
+    out
+}
+
+/// The full 900 s Simulation-2 run at the default step (BDF2, 1 ms) against the same run at
+/// half the step: every Table 5 metric changes by less than 1 % (measured at the commit of
+/// this test: at most 0.23 %, the PPASMC joint-5 error mean; deceleration, forces and torques
+/// by <= 0.02 %). The resultant force is compared on the normal-force scale (see `table5`).
+fn table5_converges_under_step_halving(name: &str) {
+    let a = builtin(name);
+    assert_eq!(a.dt, 1e-3, "the test is meant for the default step");
+    let mut b = a.clone();
+    b.dt = 0.5 * a.dt;
+    let (ra, reca) = run(a);
+    let (rb, recb) = run(b);
+    assert!(ra.is_ok() && rb.is_ok(), "{name}: {ra:?} {rb:?}");
+    let (ma, mb) = (metrics::summarize(&reca, [400.0, 500.0]), metrics::summarize(&recb, [400.0, 500.0]));
+    for ((name_a, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
+        let change = if name_a.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
+        assert!(change < 0.01, "{name} {name_a}: {x} (1 ms) vs {y} (0.5 ms), change {change:.2e}");
+    }
+}
+
 #[test]
-fn metrics_converge_under_step_halving() {
-    // first order (linearly implicit Euler): halving dt from 1 ms to 0.5 ms must change the
-    // averaged Table 5 metrics of the first 40 s by less than 1 % (measured: 0.04-0.7 %). The
-    // max-minus-min metrics (tip-distance range) move by ~4 % over a 20 s window, and full 900 s
-    // runs do not yet converge in dt (docs/reproduction.md): neither is claimed here.
-    for kind in [ControllerKind::Smc, ControllerKind::Ppasmc] {
-        let mut a = short(kind, 40.0);
-        a.dt = 1e-3;
+fn table5_ppasmc_converges_under_step_halving() {
+    table5_converges_under_step_halving("sim2_ppasmc");
+}
+
+#[test]
+fn table5_smc_converges_under_step_halving() {
+    table5_converges_under_step_halving("sim2_smc");
+}
+
+#[test]
+fn bdf2_and_rosenbrock_agree() {
+    // two different second-order methods (one- and two-step) at the default 1 ms on the same
+    // 200 s of Simulation 2 (contact from 20 s): their Table 5 metrics agree within the 1 %
+    // that step halving is held to (measured: at most 0.39 %, the PPASMC joint-4 error mean;
+    // <= 0.05 % for deceleration, forces and torques). Window 150-200 s for the windowed
+    // metrics.
+    for name in ["sim2_ppasmc", "sim2_smc"] {
+        let mut a = builtin(name);
+        a.duration = 200.0;
         let mut b = a.clone();
-        b.dt = 5e-4;
-        b.control.dt = 5e-4;
+        b.integrator = detumble::sim::IntegratorKind::Rosenbrock2;
         let (ra, reca) = run(a);
         let (rb, recb) = run(b);
         assert!(ra.is_ok() && rb.is_ok());
-        let (ma, mb) = (metrics::summarize(&reca, [20.0, 40.0]), metrics::summarize(&recb, [20.0, 40.0]));
-        let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-12);
-        let checks = [
-            ("omega_y slope", ma.angular_acceleration_y, mb.angular_acceleration_y),
-            ("mean normal force 1", ma.normal_force_mean[0], mb.normal_force_mean[0]),
-            ("mean normal force 2", ma.normal_force_mean[1], mb.normal_force_mean[1]),
-            ("torque y in contact", ma.torque_in_contact[1], mb.torque_in_contact[1]),
-        ];
-        for (name, x, y) in checks {
-            assert!(rel(x, y) < 0.01, "{kind:?} {name}: {x} (1 ms) vs {y} (0.5 ms)");
+        let (ma, mb) = (metrics::summarize(&reca, [150.0, 200.0]), metrics::summarize(&recb, [150.0, 200.0]));
+        for ((n, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
+            let change = if n.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
+            assert!(change < 0.01, "{name} {n}: {x} (bdf2) vs {y} (rosenbrock2), change {change:.2e}");
         }
     }
 }

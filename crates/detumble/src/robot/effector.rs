@@ -74,6 +74,18 @@ impl EffectorGeometry {
         self.finger_length * xc / (xc * xc + self.r0 * self.r0).sqrt()
     }
 
+    /// `(L_c, L_c_dot, L_c_ddot)` [m, m/s, m/s^2] along a drive trajectory `(x_c, x_c_dot,
+    /// x_c_ddot)` (chain rule with `dL/dx = l_f R0^2 / q^(3/2)`, `d2L/dx2 = -3 l_f R0^2 x_c /
+    /// q^(5/2)`, `q = x_c^2 + R0^2`).
+    pub fn axial_reach_jet(&self, x: (f64, f64, f64)) -> (f64, f64, f64) {
+        let (xc, xd, xdd) = x;
+        let (l, r2) = (self.finger_length, self.r0 * self.r0);
+        let q = xc * xc + r2;
+        let l1 = l * r2 / (q * q.sqrt());
+        let l2 = -3.0 * l * r2 * xc / (q * q * q.sqrt());
+        (self.axial_reach(xc), l1 * xd, l2 * xd * xd + l1 * xdd)
+    }
+
     /// Tip-circle radius `r_c = l_f sin theta` [m].
     #[inline]
     pub fn tip_circle_radius(&self, xc: f64) -> f64 {

@@ -251,7 +251,11 @@ impl Simulation {
             let s = if a == 0 { 1.0 } else { -1.0 };
             let n_face = world_from_target0.rot * Vec3::new(0.0, s, 0.0);
             let face_center = world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0));
-            let reach = eff.axial_reach(plan.xc_desired) + eff.tip_radius + plan.standoff;
+            // the undeformable effector starts as far from the face as the deformable one (its
+            // tips at the reach of x_c = xc_initial) and approaches with the arm
+            let approach =
+                if plan.deformable { 0.0 } else { eff.axial_reach(plan.xc_desired) - eff.axial_reach(plan.xc_initial) };
+            let reach = eff.axial_reach(plan.xc_desired) + eff.tip_radius + plan.standoff + approach;
             red.expand_q(&q, &mut q_tree);
             forward_kinematics(model, &mut rdata, &q_tree, None, None);
             let r_now = data_rot(&rdata, arm.palm);
@@ -359,7 +363,8 @@ impl Simulation {
         // continuous control evaluates the controllers at every plant step
         let control_every = if scenario.integrator.is_continuous() { 1 } else { (ctl.dt / scenario.dt).round() as u64 };
         let record_every = (scenario.record_dt / (control_every as f64 * scenario.dt)).round() as u64;
-        let xc_schedule = Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: xc0, x1: plan.xc_desired };
+        let xc_schedule =
+            Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
         Ok(Simulation {
             t: 0.0,
             qt: target.q0,
@@ -574,14 +579,18 @@ impl Simulation {
         let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
         for (arm, idx) in self.arms.iter_mut().zip(&self.robot.arms) {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
-            // references: joints 1-4 held (or moved along the axis), wrist following, drive
+            // references: joints 1-4 held (or, undeformable, moving the palm along the hand
+            // axis by the approach L(x_sched(t)) - L(xc_initial) plus the impedance adjustment),
+            // wrist following, drive
+            let axial = if plan.deformable {
+                (0.0, 0.0, 0.0)
+            } else {
+                let (l0, l1, l2) = eff.axial_reach_jet(self.xc_schedule.eval(t));
+                (l0 - eff.axial_reach(plan.xc_initial) + adj.0, l1 + adj.1, l2 + adj.2)
+            };
             for k in 0..4 {
-                arm.reference[k] = if plan.deformable {
-                    (arm.hold[k], 0.0, 0.0)
-                } else {
-                    let g = arm.arm_per_metre[k];
-                    (arm.hold[k] + g * adj.0, g * adj.1, g * adj.2)
-                };
+                let g = arm.arm_per_metre[k];
+                arm.reference[k] = (arm.hold[k] + g * axial.0, g * axial.1, g * axial.2);
             }
             let n = wt.rot * Vec3::new(0.0, arm.face_sign, 0.0);
             let nd = omega_w.cross(&n);
