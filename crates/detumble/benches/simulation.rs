@@ -1,16 +1,19 @@
 //! divan benchmark of one plant step of the detumbling simulation (paper robot, six tip
-//! contacts active, controllers evaluated continuously, default linearly implicit step):
-//! `cargo bench -p detumble --bench simulation`. A 900 s run is 900,000 such steps.
+//! contacts active, controllers evaluated continuously): the default BDF2 step (one closed-loop
+//! evaluation) and the ROS2 step (two; used at the start, on recorded steps and after contact
+//! events): `cargo bench -p detumble --bench simulation`. A 900 s run is 900,000 steps at the
+//! default 1 ms, one in ten of them ROS2 (the recorded ones).
 
-use detumble::sim::{ControllerKind, Scenario, Simulation};
+use detumble::sim::{ControllerKind, IntegratorKind, Scenario, Simulation};
 
 fn main() {
     divan::main();
 }
 
-fn warmed(kind: ControllerKind) -> Simulation {
+fn warmed(kind: ControllerKind, integrator: IntegratorKind) -> Simulation {
     let mut sc = Scenario::default();
     sc.control.kind = kind;
+    sc.integrator = integrator;
     sc.duration = 60.0;
     sc.effector.schedule = [0.0, 2.0];
     let mut sim = Simulation::new(sc).expect("default scenario");
@@ -23,12 +26,18 @@ fn warmed(kind: ControllerKind) -> Simulation {
 
 #[divan::bench(sample_count = 200, sample_size = 50)]
 fn step_smc(b: divan::Bencher) {
-    let mut sim = warmed(ControllerKind::Smc);
+    let mut sim = warmed(ControllerKind::Smc, IntegratorKind::Bdf2);
     b.bench_local(|| sim.step().expect("stable"));
 }
 
 #[divan::bench(sample_count = 200, sample_size = 50)]
 fn step_ppasmc(b: divan::Bencher) {
-    let mut sim = warmed(ControllerKind::Ppasmc);
+    let mut sim = warmed(ControllerKind::Ppasmc, IntegratorKind::Bdf2);
+    b.bench_local(|| sim.step().expect("stable"));
+}
+
+#[divan::bench(sample_count = 200, sample_size = 50)]
+fn step_ppasmc_rosenbrock2(b: divan::Bencher) {
+    let mut sim = warmed(ControllerKind::Ppasmc, IntegratorKind::Rosenbrock2);
     b.bench_local(|| sim.step().expect("stable"));
 }

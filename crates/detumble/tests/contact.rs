@@ -664,6 +664,47 @@ fn friction_opposes_slip_and_stays_in_the_cone() {
 }
 
 #[test]
+fn offset_grasp_friction_pushes_the_target_sideways() {
+    // Three tips at rest at 120 deg on a circle of radius r, pressed equally into the +y face of
+    // a target spinning about y at 0.35 rad/s, with the circle's centre offset by delta from the
+    // spin axis. Friction on the target is -mu F_n (y x rho_i) / |rho_i| per tip
+    // (rho_i = delta + r e_i); for |delta| << r the sum is -mu F / (2 r) (y x delta) with
+    // F = 3 F_n: perpendicular to the offset, of size mu F |delta| / (2 r). This is the
+    // mechanism that makes a frictional squeeze of a spinning target unstable in translation
+    // (docs/reproduction.md). The neglected terms are O(|delta| / r) relative: tolerance
+    // 2 |delta| / r.
+    let (omega, mu, r) = (0.35, 0.08, 0.38);
+    let cm = one_tip(params(LINEAR, FrictionLaw::Regularized { mu, speed: 1e-3 }), RADIUS, cube(0.5));
+    let mut rng = Rng::new(11);
+    for _ in 0..50 {
+        let xt = Transform::new(rng.rotation(), Vec3::new(6.0, 0.0, 0.0) + rand_vec(&mut rng, 0.5));
+        let vt = Motion::new(Vec3::new(0.0, omega, 0.0), Vec3::zeros());
+        let (dmag, dphi, phase) = (rng.range(1e-4, 2e-3), rng.range(0.0, 6.3), rng.range(0.0, 6.3));
+        let delta_local = Vec3::new(dmag * dphi.cos(), 0.0, dmag * dphi.sin());
+        let mut f = Vec3::zeros();
+        let mut f_normal = 0.0;
+        for i in 0..3 {
+            let phi = phase + i as f64 * std::f64::consts::TAU / 3.0;
+            let local = delta_local + Vec3::new(r * phi.cos(), 0.5 + RADIUS - 1e-3, r * phi.sin());
+            let x = Transform::new(Mat3::identity(), xt.act_point(&local));
+            let ev = eval_one(&cm, &x, &Motion::ZERO, &xt, &vt, &ContactMemory::new(1));
+            assert!(ev.rec.in_contact && ev.rec.slipping);
+            f += ev.f_target.lin;
+            f_normal += ev.rec.normal_force;
+        }
+        let y = xt.rot * Vec3::y();
+        // the normal forces are along the face normal: the in-plane part is the friction
+        let f = f - y * f.dot(&y);
+        let delta = xt.rot * delta_local;
+        let expected = -(mu * f_normal / (2.0 * r)) * y.cross(&delta);
+        let err = (f - expected).norm() / expected.norm();
+        assert!(err <= 2.0 * dmag / r, "offset {dmag:.1e} m: force {f:?} vs {expected:?} (rel {err:.1e})");
+        // perpendicular to the offset (to the same order)
+        assert!(f.dot(&delta).abs() <= 2.0 * dmag / r * f.norm() * dmag);
+    }
+}
+
+#[test]
 fn spinning_face_is_braked_by_mu_fn_r() {
     // target spinning about its body y axis (the face normal of its +y face) at 0.35 rad/s; tip at
     // rest in the world, pressed 1 mm into that face at radius r from the spin axis
