@@ -44,10 +44,24 @@ pub fn load_scenario(spec: &str, set: &[String]) -> Result<Scenario> {
     parse_scenario(&text, &path.display().to_string(), set).with_context(|| format!("scenario file {}", path.display()))
 }
 
-fn progress_bar(name: &str) -> impl FnMut(f64, f64) + '_ {
+/// Progress of a run on stderr: a redrawn bar on a terminal, a line per 10 % otherwise (logs,
+/// CI) and for runs in parallel (`lines = true`).
+fn progress_bar(name: &str, lines: bool) -> impl FnMut(f64, f64) + '_ {
+    use std::io::IsTerminal as _;
+    let lines = lines || !std::io::stderr().is_terminal();
     let mut last = std::time::Instant::now();
     let start = last;
+    let mut next_decile = 1;
     move |t, total| {
+        if lines {
+            let frac = (t / total).clamp(0.0, 1.0);
+            if frac * 10.0 >= next_decile as f64 - 1e-9 {
+                next_decile = (frac * 10.0).floor() as i32 + 1;
+                let el = start.elapsed().as_secs_f64();
+                eprintln!("{name:<18} {:3.0}%  t = {t:6.1} s of {total:.0} s  ({el:5.1} s elapsed)", 100.0 * frac);
+            }
+            return;
+        }
         if last.elapsed().as_secs_f64() > 0.5 || t >= total {
             last = std::time::Instant::now();
             let frac = (t / total).clamp(0.0, 1.0);
@@ -75,7 +89,7 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
     let scenario = load_scenario(spec, &args.set)?;
     let stop_rule = scenario.stop_omega_deg.is_some();
     let name = scenario.name.clone();
-    let (report, rec) = run_to_folder(scenario, &args.out, [400.0, 500.0], progress_bar(&name))?;
+    let (report, rec) = run_to_folder(scenario, &args.out, [400.0, 500.0], progress_bar(&name, false))?;
     if !args.no_plots {
         run_figures(&rec, &report.folder)?;
     }
@@ -594,7 +608,11 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
                         .map(|(k, sc)| {
                             let name = sc.name.clone();
                             eprintln!("running {name} ({} s simulated)", sc.duration);
-                            let r = run_to_folder(sc, &out, [400.0, 500.0], |_, _| {}).map_err(anyhow::Error::from);
+                            let r = run_to_folder(sc, &out, [400.0, 500.0], progress_bar(&name, true))
+                                .map_err(anyhow::Error::from);
+                            if let Ok((rep, _)) = &r {
+                                eprintln!("{name:<18} done: {} ({:.1} s wall)", rep.status, rep.wall_time);
+                            }
                             (k, r)
                         })
                         .collect::<Vec<_>>()

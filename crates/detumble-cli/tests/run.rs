@@ -119,3 +119,32 @@ fn a_diverging_run_exits_2_and_keeps_its_files() {
     let csv = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
     assert!(csv.lines().count() > 100, "partial time series kept");
 }
+
+#[test]
+fn paper_writes_the_tables_and_its_exit_code_follows_the_claims() {
+    let dir = tmp("paper");
+    let out = exe()
+        .args(["paper", "--set", "duration=30", "--no-plots", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let code = out.status.code().unwrap();
+    assert!(code == 0 || code == 1, "exit {code}: {}", String::from_utf8_lossy(&out.stderr));
+    for f in ["table5.md", "table5.csv", "claims.csv"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    for run in ["sim2_ppasmc", "sim2_smc", "sim1_deformable", "sim1_undeformable"] {
+        assert!(dir.join(run).join("summary.json").is_file(), "{run}");
+    }
+    // one row per claim, and exit code 1 exactly when one of them does not hold
+    let claims = std::fs::read_to_string(dir.join("claims.csv")).unwrap();
+    let rows: Vec<&str> = claims.lines().skip(1).collect();
+    assert_eq!(rows.len(), 15, "{claims}");
+    let failing = rows.iter().filter(|r| r.ends_with("\"no\"") || r.ends_with(",no")).count();
+    let holding = rows.iter().filter(|r| r.ends_with("\"yes\"") || r.ends_with(",yes")).count();
+    assert_eq!(failing + holding, 15, "{claims}");
+    assert_eq!(code == 1, failing > 0, "exit {code} with {failing} failing claims");
+    // the Markdown has the same verdicts
+    let md = std::fs::read_to_string(dir.join("table5.md")).unwrap();
+    assert!(md.contains(&format!("({} of 15 hold)", holding)), "{md}");
+}
