@@ -123,11 +123,7 @@ fn a_diverging_run_exits_2_and_keeps_its_files() {
 #[test]
 fn paper_writes_the_tables_and_its_exit_code_follows_the_claims() {
     let dir = tmp("paper");
-    let out = exe()
-        .args(["paper", "--set", "duration=30", "--no-plots", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = exe().args(["paper", "--set", "duration=30", "--no-plots", "--out"]).arg(&dir).output().unwrap();
     let code = out.status.code().unwrap();
     assert!(code == 0 || code == 1, "exit {code}: {}", String::from_utf8_lossy(&out.stderr));
     for f in ["table5.md", "table5.csv", "claims.csv"] {

@@ -1,8 +1,8 @@
 //! divan benchmark of one plant step of the detumbling simulation (paper robot, six tip
 //! contacts active, controllers evaluated continuously): the default BDF2 step (one closed-loop
-//! evaluation) and the ROS2 step (two; used at the start, on recorded steps and after contact
-//! events): `cargo bench -p detumble --bench simulation`. A 900 s run is 900,000 steps at the
-//! default 1 ms, one in ten of them ROS2 (the recorded ones).
+//! evaluation) and the ROS2 step (two; used at the start and after contact events):
+//! `cargo bench -p detumble --bench simulation`. A 900 s run is 900,000 steps at the default
+//! 1 ms; one in ten also evaluates the loop at the state for the record.
 
 use detumble::sim::{ControllerKind, IntegratorKind, Scenario, Simulation};
 

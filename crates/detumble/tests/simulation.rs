@@ -80,8 +80,8 @@ fn table5(m: &metrics::Summary) -> Vec<(String, f64)> {
 
 /// The full 900 s Simulation-2 run at the default step (BDF2, 1 ms) against the same run at
 /// half the step: every Table 5 metric changes by less than 1 % (measured at the commit of
-/// this test: at most 0.23 %, the PPASMC joint-5 error mean; deceleration, forces and torques
-/// by <= 0.02 %). The resultant force is compared on the normal-force scale (see `table5`).
+/// this test: at most 0.22 %, the PPASMC joint-5 error mean; deceleration, forces and torques
+/// by <= 0.01 %). The resultant force is compared on the normal-force scale (see `table5`).
 fn table5_converges_under_step_halving(name: &str) {
     let a = builtin(name);
     assert_eq!(a.dt, 1e-3, "the test is meant for the default step");
@@ -111,7 +111,7 @@ fn table5_smc_converges_under_step_halving() {
 fn bdf2_and_rosenbrock_agree() {
     // two different second-order methods (one- and two-step) at the default 1 ms on the same
     // 200 s of Simulation 2 (contact from 20 s): their Table 5 metrics agree within the 1 %
-    // that step halving is held to (measured: at most 0.39 %, the PPASMC joint-4 error mean;
+    // that step halving is held to (measured: at most 0.56 %, the PPASMC joint-4 error mean;
     // <= 0.05 % for deceleration, forces and torques). Window 150-200 s for the windowed
     // metrics.
     for name in ["sim2_ppasmc", "sim2_smc"] {

@@ -308,13 +308,10 @@ impl Reduction {
     /// Reduced mass matrix `M_r = G^T M G` (only the lower triangle of `m_tree` is read; the
     /// full symmetric `m_r` is written).
     pub fn reduce_matrix(&self, q_r: &[f64], m_tree: &nalgebra::DMatrix<f64>, m_r: &mut nalgebra::DMatrix<f64>) {
-        let sym = |i: usize, j: usize| {
-            if i >= j {
-                m_tree[(i, j)]
-            } else {
-                m_tree[(j, i)]
-            }
-        };
+        let nt = m_tree.nrows();
+        let mt = m_tree.as_slice();
+        // lower triangle of the column-major tree matrix
+        let sym = |i: usize, j: usize| if i >= j { mt[j * nt + i] } else { mt[i * nt + j] };
         // each follower's slope g'(x) once (no allocation: a stack buffer for up to 32
         // followers, evaluated on demand beyond)
         const BUF: usize = 32;
@@ -330,23 +327,28 @@ impl Reduction {
             }
         };
         let n = self.nv();
-        for a in 0..n {
-            for b in 0..=a {
-                let (ta, tb) = (self.red_v_to_tree[a], self.red_v_to_tree[b]);
+        let out = m_r.as_mut_slice();
+        for b in 0..n {
+            let tb = self.red_v_to_tree[b];
+            let fb = &self.driven_by[b];
+            for a in b..n {
+                let ta = self.red_v_to_tree[a];
+                let fa = &self.driven_by[a];
                 let mut s = sym(ta, tb);
-                for &k in &self.driven_by[a] {
-                    let fa = self.followers[k].tree_v;
-                    let wa = slope(k);
-                    s += wa * sym(fa, tb);
-                    for &l in &self.driven_by[b] {
-                        s += wa * slope(l) * sym(fa, self.followers[l].tree_v);
+                if !fa.is_empty() || !fb.is_empty() {
+                    for &k in fa {
+                        let (wa, ia) = (slope(k), self.followers[k].tree_v);
+                        s += wa * sym(ia, tb);
+                        for &l in fb {
+                            s += wa * slope(l) * sym(ia, self.followers[l].tree_v);
+                        }
+                    }
+                    for &l in fb {
+                        s += slope(l) * sym(ta, self.followers[l].tree_v);
                     }
                 }
-                for &l in &self.driven_by[b] {
-                    s += slope(l) * sym(ta, self.followers[l].tree_v);
-                }
-                m_r[(a, b)] = s;
-                m_r[(b, a)] = s;
+                out[b * n + a] = s;
+                out[a * n + b] = s;
             }
         }
     }

@@ -670,10 +670,14 @@ impl Simulation {
         } else if self.scenario.integrator == IntegratorKind::Rosenbrock2 {
             self.step_rosenbrock(recorder)?;
         } else if self.scenario.integrator == IntegratorKind::Bdf2 {
-            // the start and every recorded step by ROS2 (its stage 1 is the state itself)
-            if recorder.is_some() || !self.history {
+            // the start (and the step after a contact event) by ROS2; a recorded step first
+            // evaluates the closed loop at the state itself for the record
+            if !self.history {
                 self.step_rosenbrock(recorder)?;
             } else {
+                if let Some(r) = recorder {
+                    self.observe(r)?;
+                }
                 self.step_bdf2()?;
             }
             // restart after a contact event (a tip touching or leaving): a multistep method must
@@ -912,6 +916,25 @@ impl Simulation {
         let tree = self.robot.model.reduction().dof_tree();
         crate::dynamics::cholesky::ltdl_in_place(&mut self.w_factor, tree)
             .map_err(|source| SimError::Dynamics { t, source })
+    }
+
+    /// Kinematics, contact and the continuous control laws at the current state, pushed into
+    /// `recorder`; changes no state (the clamp counters are restored), so the step that follows
+    /// is unaffected.
+    fn observe(&mut self, recorder: &mut Recorder) -> std::result::Result<(), SimError> {
+        let t = self.t;
+        let clamp_counts: [u64; 2] = std::array::from_fn(|a| self.arms[a].controller.clamp_events());
+        self.forces(false, true);
+        self.control_rates(false);
+        for a in &self.arms {
+            finite("robot.command", &a.command, t)?;
+        }
+        self.apply_commands(false);
+        recorder.push(self);
+        for (a, arm) in self.arms.iter_mut().enumerate() {
+            arm.controller.set_clamp_events(clamp_counts[a]);
+        }
+        Ok(())
     }
 
     /// One step of the linearly implicit two-step BDF2 (a W-method: the stage is evaluated at

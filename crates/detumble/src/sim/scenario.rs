@@ -157,8 +157,9 @@ pub enum IntegratorKind {
     Rosenbrock2,
     /// Linearly implicit two-step BDF2 (a W-method evaluated at the extrapolated state), with
     /// the controllers continuous and their feedback in its matrix like `rosenbrock2`; one
-    /// evaluation per step, second order; the first and every recorded step are taken by
-    /// ROS2 so that records are of the state itself.
+    /// evaluation per step, second order; the first step and the step after a contact event
+    /// are taken by ROS2, and a recorded step also evaluates the loop at the state itself (so
+    /// records are of the state, not of the extrapolation).
     Bdf2,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,
