@@ -23,6 +23,11 @@ pub const BUILTIN: &[Builtin] = &[
         toml: include_str!("../../../../scenarios/sim2_smc.toml"),
     },
     Builtin {
+        name: "sim2_smc_apparent",
+        description: "Simulation 2 variant: SMC with the apparent-inertia estimate (the paper's SMC row), 900 s",
+        toml: include_str!("../../../../scenarios/sim2_smc_apparent.toml"),
+    },
+    Builtin {
         name: "sim1_deformable",
         description: "Simulation 1: SMC, deformable effectors, 120 s",
         toml: include_str!("../../../../scenarios/sim1_deformable.toml"),
