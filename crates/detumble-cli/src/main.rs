@@ -42,6 +42,8 @@ enum Command {
     Scenarios(sim_cmd::ScenariosArgs),
     /// Run both of the paper's studies and write the Table 5 comparison, data and figures.
     Paper(sim_cmd::PaperArgs),
+    /// Compare the metrics of two or more runs side by side (Markdown and CSV).
+    Compare(sim_cmd::CompareArgs),
 }
 
 /// Maps a command's result to the process exit code (errors: message on stderr, code 2).
@@ -68,6 +70,7 @@ fn main() -> ExitCode {
         Command::Adjust(a) => paper_cmd::run_adjust(a),
         Command::Robot(a) => paper_cmd::run_robot(a),
         Command::Scenarios(a) => sim_cmd::run_scenarios(a),
+        Command::Compare(a) => sim_cmd::run_compare(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

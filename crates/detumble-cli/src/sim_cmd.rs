@@ -721,3 +721,85 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
     }
     Ok(0)
 }
+
+/// Arguments of `detumble compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Two or more run folders (as written by `detumble run` or `paper`) or `summary.json` files.
+    #[arg(required = true, num_args = 2..)]
+    runs: Vec<PathBuf>,
+    /// Also write `compare.md` and `compare.csv` into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Flattens a summary's JSON value into `(name, value)` rows: arrays become `name[i]` (nested:
+/// `name[i][j]`); strings and nulls are skipped.
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        serde_json::Value::Number(n) => out.push((prefix.to_string(), n.to_string())),
+        serde_json::Value::Bool(b) => out.push((prefix.to_string(), b.to_string())),
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                flatten(&format!("{prefix}[{i}]"), x, out);
+            }
+        }
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten(&name, x, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Runs `detumble compare`: the metrics of two or more runs side by side (units and
+/// definitions: `detumble::sim::metrics::Summary`), as Markdown on stdout and, with `--out`,
+/// as `compare.md` and `compare.csv`.
+pub fn run_compare(args: CompareArgs) -> Result<()> {
+    let mut names = Vec::new();
+    let mut tables: Vec<Vec<(String, String)>> = Vec::new();
+    for p in &args.runs {
+        let file = if p.is_dir() { p.join("summary.json") } else { p.clone() };
+        let text = std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).with_context(|| format!("{}: not a JSON run summary", file.display()))?;
+        let summary = v
+            .get("summary")
+            .with_context(|| format!("{}: no \"summary\" field (not written by detumble?)", file.display()))?;
+        let name = v.get("name").and_then(|n| n.as_str()).unwrap_or("run");
+        let status = v.get("status").and_then(|n| n.as_str()).unwrap_or("?");
+        names.push(format!("{name} ({status})"));
+        let mut rows = Vec::new();
+        flatten("", summary, &mut rows);
+        tables.push(rows);
+    }
+    // rows in the order of the first run; a metric missing from a run shows as "-"
+    let lookup: Vec<std::collections::HashMap<&str, &str>> =
+        tables.iter().map(|t| t.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect()).collect();
+    let mut md = format!("| metric | {} |\n|---|{}\n", names.join(" | "), "---|".repeat(names.len()));
+    let q = |x: &str| format!("\"{}\"", x.replace('"', "'"));
+    let mut csv = format!("metric,{}\n", names.iter().map(|n| q(n)).collect::<Vec<_>>().join(","));
+    // Markdown with four significant digits, CSV with every digit (numbers unquoted, missing
+    // values empty)
+    let short = |v: &str| match v.parse::<f64>() {
+        Ok(x) if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e5) => format!("{x:.3e}"),
+        Ok(x) if x == 0.0 => "0".to_string(),
+        Ok(x) => format!("{x:.*}", (3 - x.abs().log10().floor() as i32).max(0) as usize),
+        Err(_) => v.to_string(),
+    };
+    for (key, _) in &tables[0] {
+        let vals: Vec<&str> = lookup.iter().map(|l| l.get(key.as_str()).copied().unwrap_or("-")).collect();
+        let _ = writeln!(md, "| {key} | {} |", vals.iter().map(|v| short(v)).collect::<Vec<_>>().join(" | "));
+        let cells: Vec<&str> = vals.iter().map(|v| if *v == "-" { "" } else { v }).collect();
+        let _ = writeln!(csv, "{},{}", q(key), cells.join(","));
+    }
+    write_stdout(&md)?;
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        std::fs::write(out.join("compare.md"), &md)?;
+        std::fs::write(out.join("compare.csv"), &csv)?;
+    }
+    Ok(())
+}

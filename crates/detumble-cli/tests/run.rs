@@ -144,3 +144,44 @@ fn paper_writes_the_tables_and_its_exit_code_follows_the_claims() {
     let md = std::fs::read_to_string(dir.join("table5.md")).unwrap();
     assert!(md.contains(&format!("({} of 15 hold)", holding)), "{md}");
 }
+
+#[test]
+fn compare_puts_runs_side_by_side() {
+    let dir = tmp("compare");
+    for (name, set) in [("a", "control.kind=\"smc\""), ("b", "control.kind=\"ppasmc\"")] {
+        let out = exe()
+            .args(["run", "sim1_deformable", "--set", "duration=3", "--no-plots", "--set"])
+            .arg(format!("name=\"{name}\""))
+            .args(["--set", set, "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(out.status.code().unwrap() <= 1, "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let out = exe()
+        .arg("compare")
+        .arg(dir.join("a"))
+        .arg(dir.join("b").join("summary.json"))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.starts_with("| metric | a (duration) | b (duration) |"), "{md}");
+    // every metric row of the CSV has a value per run, and the values are the summaries' own
+    let csv = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("a").join("summary.json")).unwrap()).unwrap();
+    let final_omega = summary["summary"]["final_omega"].as_f64().unwrap();
+    let row = csv.lines().find(|l| l.starts_with("\"final_omega\",")).expect("final_omega row");
+    let cells: Vec<&str> = row.split(',').collect();
+    assert_eq!(cells.len(), 3, "{row}");
+    assert_eq!(cells[1].parse::<f64>().unwrap(), final_omega);
+    // one run is not a comparison; a missing file is an error naming it
+    let out = exe().args(["compare"]).arg(dir.join("a")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = exe().args(["compare"]).arg(dir.join("a")).arg(dir.join("missing")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
+}
