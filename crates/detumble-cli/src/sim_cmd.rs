@@ -785,7 +785,7 @@ pub fn run_compare(args: CompareArgs) -> Result<()> {
     // values empty)
     let short = |v: &str| match v.parse::<f64>() {
         Ok(x) if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e5) => format!("{x:.3e}"),
-        Ok(x) if x == 0.0 => "0".to_string(),
+        Ok(0.0) => "0".to_string(),
         Ok(x) => format!("{x:.*}", (3 - x.abs().log10().floor() as i32).max(0) as usize),
         Err(_) => v.to_string(),
     };
