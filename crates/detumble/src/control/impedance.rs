@@ -110,13 +110,7 @@ impl Impedance {
         let a3 = self.accel(x3, v3, f_measured);
         let (x4, v4) = (x + dt * v3, v + dt * a3);
         let a4 = self.accel(x4, v4, f_measured);
-        self.dx = x + dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4);
-        self.dx_dot = v + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-        let [lo, hi] = self.params.limits;
-        if self.dx < lo || self.dx > hi {
-            self.dx = self.dx.clamp(lo, hi);
-            self.dx_dot = 0.0;
-        }
+        self.set_state(x + dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4), v + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
         self.dx_ddot = self.accel(self.dx, self.dx_dot, f_measured);
     }
 }
@@ -130,14 +124,11 @@ pub fn drive_reference(
     adjust: (f64, f64, f64),
 ) -> ((f64, f64, f64), bool) {
     let (r, l) = (eff.r0, eff.finger_length);
-    let (xn, xnd, xndd) = nominal;
-    // L(x) and its derivatives
-    let q = xn * xn + r * r;
-    let l1 = l * r * r / (q * q.sqrt());
-    let l2 = -3.0 * l * r * r * xn / (q * q * q.sqrt());
-    let big_l = eff.axial_reach(xn) + adjust.0;
-    let ld = l1 * xnd + adjust.1;
-    let ldd = l2 * xnd * xnd + l1 * xndd + adjust.2;
+    // L(x) and its derivatives along the nominal schedule, plus the adjustment
+    let (l0, l_dot, l_ddot) = eff.axial_reach_jet(nominal);
+    let big_l = l0 + adjust.0;
+    let ld = l_dot + adjust.1;
+    let ldd = l_ddot + adjust.2;
     let lo = eff.axial_reach(eff.xc_min);
     let hi = eff.axial_reach(eff.xc_max);
     if big_l <= lo || big_l >= hi {

@@ -79,10 +79,10 @@ impl EffectorGeometry {
     /// q^(5/2)`, `q = x_c^2 + R0^2`).
     pub fn axial_reach_jet(&self, x: (f64, f64, f64)) -> (f64, f64, f64) {
         let (xc, xd, xdd) = x;
-        let (l, r2) = (self.finger_length, self.r0 * self.r0);
-        let q = xc * xc + r2;
-        let l1 = l * r2 / (q * q.sqrt());
-        let l2 = -3.0 * l * r2 * xc / (q * q * q.sqrt());
+        let (l, r) = (self.finger_length, self.r0);
+        let q = xc * xc + r * r;
+        let l1 = l * r * r / (q * q.sqrt());
+        let l2 = -3.0 * l * r * r * xc / (q * q * q.sqrt());
         (self.axial_reach(xc), l1 * xd, l2 * xd * xd + l1 * xdd)
     }
 

@@ -192,6 +192,8 @@ pub struct Simulation {
     slope_za: Vec<f64>,
     slope_zb: Vec<f64>,
     z_index: Vec<Option<(usize, usize)>>,
+    /// per DOF: the integral state's right-hand side, then its stage increment
+    z_rhs: Vec<f64>,
     scratch_nv: Vec<f64>,
     // BDF2 history: the last step's configuration increment (tangent at the current state) and
     // the previous velocities, robot and target; whether they are valid
@@ -400,6 +402,7 @@ impl Simulation {
             slope_za: vec![0.0; nv],
             slope_zb: vec![0.0; nv],
             z_index: vec![None; nv],
+            z_rhs: vec![0.0; nv],
             scratch_nv: vec![0.0; nv],
             dq_prev: vec![0.0; nv],
             v_prev: vec![0.0; nv],
@@ -510,17 +513,17 @@ impl Simulation {
     fn rates(&mut self, s: usize, use_stage_state: bool, records_out: bool) -> std::result::Result<(), SimError> {
         let f_target = self.forces(use_stage_state, records_out);
         let model = &self.robot.model;
+        let (q, v) = if use_stage_state { (&self.xq, &self.xv) } else { (&self.q, &self.v) };
+        let t = self.t;
+        let a = reduced_forward_dynamics(model, &mut self.rdata, q, v, &self.tau, Some(&self.f_robot))
+            .map_err(|source| SimError::Dynamics { t, source })?;
+        self.kv[s].copy_from_slice(a.as_slice());
+        self.kvt[s] = self.target_acceleration(use_stage_state, &f_target);
         let (q, v, qt, vt) = if use_stage_state {
             (&self.xq, &self.xv, &self.xqt, &self.xvt)
         } else {
             (&self.q, &self.v, &self.qt, &self.vt)
         };
-        let t = self.t;
-        let a = reduced_forward_dynamics(model, &mut self.rdata, q, v, &self.tau, Some(&self.f_robot))
-            .map_err(|source| SimError::Dynamics { t, source })?;
-        self.kv[s].copy_from_slice(a.as_slice());
-        let at = aba(&self.target.model, &mut self.tdata, qt, vt, &[0.0; 6], Some(std::slice::from_ref(&f_target)));
-        self.kvt[s].copy_from_slice(at.as_slice());
         // configuration rates: the base is a free joint, every other reduced coordinate 1-DOF
         Joint::Free.configuration_rate(&q[..7], &v[..6], &mut self.kq[s][..7]);
         self.kq[s][7..].copy_from_slice(&v[6..]);
@@ -536,7 +539,7 @@ impl Simulation {
         let tau_f = self.scenario.control.force_filter;
         for (a, arm) in self.arms.iter_mut().enumerate() {
             // measured total normal force of this effector, filtered
-            let fp: f64 = self.records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum();
+            let fp = effector_normal_force(&self.records, a);
             arm.force_filtered = if tau_f > 0.0 {
                 arm.force_filtered + (1.0 - (-dt / tau_f).exp()) * (fp - arm.force_filtered)
             } else {
@@ -554,7 +557,7 @@ impl Simulation {
         let tau_f = self.scenario.control.force_filter;
         let recs = if use_stage_state { &self.stage_records } else { &self.records };
         for (a, arm) in self.arms.iter_mut().enumerate() {
-            let fp: f64 = recs[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum();
+            let fp = effector_normal_force(recs, a);
             if tau_f > 0.0 {
                 arm.force_rate = (fp - arm.force_filtered) / tau_f;
             } else {
@@ -664,105 +667,113 @@ impl Simulation {
         finite("robot.v", &self.v, t)?;
         finite("target.q", &self.qt, t)?;
         finite("target.v", &self.vt, t)?;
-        let dt = self.scenario.dt;
-        if self.scenario.integrator == IntegratorKind::LinearlyImplicit {
-            self.step_implicit(recorder)?;
-        } else if self.scenario.integrator == IntegratorKind::Rosenbrock2 {
-            self.step_rosenbrock(recorder)?;
-        } else if self.scenario.integrator == IntegratorKind::Bdf2 {
-            // the start (and the step after a contact event) by ROS2; a recorded step first
-            // evaluates the closed loop at the state itself for the record
-            if !self.history {
-                self.step_rosenbrock(recorder)?;
-            } else {
-                if let Some(r) = recorder {
-                    self.observe(r)?;
-                }
-                self.step_bdf2()?;
-            }
-            // restart after a contact event (a tip touching or leaving): a multistep method must
-            // not extrapolate across the kink
-            let mask = self.records.iter().enumerate().fold(0u64, |m, (k, r)| m | (u64::from(r.in_contact) << k));
-            if mask != self.contact_mask {
-                self.history = false;
-                self.contact_mask = mask;
-            }
-        } else {
-            // stage 1 at the current state also yields the step's contact records
-            self.rates(0, false, true)?;
-            if self.control_due() {
-                self.control(false);
-                for a in &self.arms {
-                    finite("robot.command", &a.command, t)?;
-                }
-                // the new commands change the stage-1 rates
-                self.rates(0, false, true)?;
-            }
-            if let Some(r) = recorder {
-                r.push(self);
-            }
-        }
         match self.scenario.integrator {
-            IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 | IntegratorKind::Bdf2 => {}
-            IntegratorKind::SemiImplicitEuler => {
-                for k in 0..self.v.len() {
-                    self.v[k] += dt * self.kv[0][k];
-                }
-                for k in 0..6 {
-                    self.vt[k] += dt * self.kvt[0][k];
-                }
-                Joint::Free.configuration_rate(&self.q[..7], &self.v[..6], &mut self.kq[0][..7]);
-                // reduced coordinate k >= 7 is 1-DOF with velocity index k - 1
-                for k in 7..self.q.len() {
-                    self.q[k] += dt * self.v[k - 1];
-                }
-                for k in 0..7 {
-                    self.q[k] += dt * self.kq[0][k];
-                }
-                let mut qtd = [0.0; 7];
-                Joint::Free.configuration_rate(&self.qt, &self.vt, &mut qtd);
-                for k in 0..7 {
-                    self.qt[k] += dt * qtd[k];
-                }
-            }
-            IntegratorKind::Rk4 => {
-                const C: [f64; 3] = [0.5, 0.5, 1.0];
-                for s in 1..4 {
-                    let h = C[s - 1] * dt;
-                    for k in 0..self.q.len() {
-                        self.xq[k] = self.q[k] + h * self.kq[s - 1][k];
-                    }
-                    for k in 0..self.v.len() {
-                        self.xv[k] = self.v[k] + h * self.kv[s - 1][k];
-                    }
-                    for k in 0..7 {
-                        self.xqt[k] = self.qt[k] + h * self.kqt[s - 1][k];
-                    }
-                    for k in 0..6 {
-                        self.xvt[k] = self.vt[k] + h * self.kvt[s - 1][k];
-                    }
-                    self.rates(s, true, false)?;
-                }
-                let w = dt / 6.0;
-                for k in 0..self.q.len() {
-                    self.q[k] += w * (self.kq[0][k] + 2.0 * self.kq[1][k] + 2.0 * self.kq[2][k] + self.kq[3][k]);
-                }
-                for k in 0..self.v.len() {
-                    self.v[k] += w * (self.kv[0][k] + 2.0 * self.kv[1][k] + 2.0 * self.kv[2][k] + self.kv[3][k]);
-                }
-                for k in 0..7 {
-                    self.qt[k] += w * (self.kqt[0][k] + 2.0 * self.kqt[1][k] + 2.0 * self.kqt[2][k] + self.kqt[3][k]);
-                }
-                for k in 0..6 {
-                    self.vt[k] += w * (self.kvt[0][k] + 2.0 * self.kvt[1][k] + 2.0 * self.kvt[2][k] + self.kvt[3][k]);
-                }
-            }
+            IntegratorKind::LinearlyImplicit => self.step_implicit(recorder)?,
+            IntegratorKind::Rosenbrock2 => self.step_rosenbrock(recorder)?,
+            IntegratorKind::Bdf2 => self.step_multistep(recorder)?,
+            IntegratorKind::Rk4 | IntegratorKind::SemiImplicitEuler => self.step_sampled(recorder)?,
         }
+        let dt = self.scenario.dt;
         normalize4(&mut self.q[3..7]);
         normalize4(&mut self.qt[3..7]);
         self.contact.advance_memory(&self.records, &mut self.memory, dt);
         self.steps += 1;
         self.t = self.steps as f64 * dt;
+        Ok(())
+    }
+
+    /// One step of a sampled integrator (RK4 or semi-implicit Euler) with the controllers held
+    /// over their period (zero-order hold).
+    fn step_sampled(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+        let t = self.t;
+        let dt = self.scenario.dt;
+        // stage 1 at the current state also yields the step's contact records
+        self.rates(0, false, true)?;
+        if self.control_due() {
+            self.control(false);
+            for a in &self.arms {
+                finite("robot.command", &a.command, t)?;
+            }
+            // the new commands change the stage-1 rates
+            self.rates(0, false, true)?;
+        }
+        if let Some(r) = recorder {
+            r.push(self);
+        }
+        if self.scenario.integrator == IntegratorKind::SemiImplicitEuler {
+            for k in 0..self.v.len() {
+                self.v[k] += dt * self.kv[0][k];
+            }
+            for k in 0..6 {
+                self.vt[k] += dt * self.kvt[0][k];
+            }
+            Joint::Free.configuration_rate(&self.q[..7], &self.v[..6], &mut self.kq[0][..7]);
+            // reduced coordinate k >= 7 is 1-DOF with velocity index k - 1
+            for k in 7..self.q.len() {
+                self.q[k] += dt * self.v[k - 1];
+            }
+            for k in 0..7 {
+                self.q[k] += dt * self.kq[0][k];
+            }
+            let mut qtd = [0.0; 7];
+            Joint::Free.configuration_rate(&self.qt, &self.vt, &mut qtd);
+            for k in 0..7 {
+                self.qt[k] += dt * qtd[k];
+            }
+            return Ok(());
+        }
+        // RK4
+        const C: [f64; 3] = [0.5, 0.5, 1.0];
+        for s in 1..4 {
+            let h = C[s - 1] * dt;
+            for k in 0..self.q.len() {
+                self.xq[k] = self.q[k] + h * self.kq[s - 1][k];
+            }
+            for k in 0..self.v.len() {
+                self.xv[k] = self.v[k] + h * self.kv[s - 1][k];
+            }
+            for k in 0..7 {
+                self.xqt[k] = self.qt[k] + h * self.kqt[s - 1][k];
+            }
+            for k in 0..6 {
+                self.xvt[k] = self.vt[k] + h * self.kvt[s - 1][k];
+            }
+            self.rates(s, true, false)?;
+        }
+        let w = dt / 6.0;
+        for k in 0..self.q.len() {
+            self.q[k] += w * (self.kq[0][k] + 2.0 * self.kq[1][k] + 2.0 * self.kq[2][k] + self.kq[3][k]);
+        }
+        for k in 0..self.v.len() {
+            self.v[k] += w * (self.kv[0][k] + 2.0 * self.kv[1][k] + 2.0 * self.kv[2][k] + self.kv[3][k]);
+        }
+        for k in 0..7 {
+            self.qt[k] += w * (self.kqt[0][k] + 2.0 * self.kqt[1][k] + 2.0 * self.kqt[2][k] + self.kqt[3][k]);
+        }
+        for k in 0..6 {
+            self.vt[k] += w * (self.kvt[0][k] + 2.0 * self.kvt[1][k] + 2.0 * self.kvt[2][k] + self.kvt[3][k]);
+        }
+        Ok(())
+    }
+
+    /// One `bdf2` step: ROS2 at the start and after a contact event, BDF2 otherwise; a recorded
+    /// BDF2 step first evaluates the closed loop at the state itself for the record.
+    fn step_multistep(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+        if !self.history {
+            self.step_rosenbrock(recorder)?;
+        } else {
+            if let Some(r) = recorder {
+                self.observe(r)?;
+            }
+            self.step_bdf2()?;
+        }
+        // restart after a contact event (a tip touching or leaving): a multistep method must
+        // not extrapolate across the kink
+        let mask = self.records.iter().enumerate().fold(0u64, |m, (k, r)| m | (u64::from(r.in_contact) << k));
+        if mask != self.contact_mask {
+            self.history = false;
+            self.contact_mask = mask;
+        }
         Ok(())
     }
 
@@ -831,24 +842,13 @@ impl Simulation {
             self.v[k] += self.xv[k];
         }
         // positions with the new velocities: the base on SE(3), the rest additive
-        let mut vb = [0.0; 6];
-        for k in 0..6 {
-            vb[k] = self.v[k] * dt;
+        for k in 0..self.v.len() {
+            self.scratch_nv[k] = dt * self.v[k];
         }
-        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
-        Joint::Free.integrate(&qb, &vb, &mut self.q[..7]);
-        for k in 7..self.q.len() {
-            self.q[k] += dt * self.v[k - 1];
-        }
+        integrate_reduced_in_place(&mut self.q, &self.scratch_nv);
         // target: semi-implicit Euler on its own dynamics
-        let at = aba(
-            &self.target.model,
-            &mut self.tdata,
-            &self.qt,
-            &self.vt,
-            &[0.0; 6],
-            Some(std::slice::from_ref(&f_target)),
-        );
+        let at = self.target_acceleration(false, &f_target);
+        let mut vb = [0.0; 6];
         for k in 0..6 {
             self.vt[k] += dt * at[k];
             vb[k] = self.vt[k] * dt;
@@ -872,6 +872,50 @@ impl Simulation {
             }
             let (x, xd) = (q[idx.coords[7]], v[idx.dofs[7]]);
             self.tau[idx.dofs[7]] += end_stop(x, xd, eff.xc_min, eff.xc_max);
+        }
+    }
+
+    /// The closed loop at the current state (`use_stage_state = false`; its contact records go
+    /// to `records`) or at the stage state at time `t + h` (records to `stage_records`):
+    /// kinematics, contact, base hold, the continuous control laws, and their commands in
+    /// `tau`. Returns the contact wrench on the target.
+    fn evaluate_loop(&mut self, use_stage_state: bool, h: f64) -> std::result::Result<Force, SimError> {
+        let t = self.t;
+        self.t = t + h;
+        let f_target = self.forces(use_stage_state, !use_stage_state);
+        self.control_rates(use_stage_state);
+        self.t = t;
+        for a in &self.arms {
+            finite("robot.command", &a.command, t + h)?;
+        }
+        self.apply_commands(use_stage_state);
+        Ok(f_target)
+    }
+
+    /// The target's body acceleration `[alpha; a]` under the contact wrench `f` (world, about
+    /// the origin) at the current or stage state.
+    fn target_acceleration(&mut self, use_stage_state: bool, f: &Force) -> [f64; 6] {
+        let (qt, vt) = if use_stage_state { (&self.xqt, &self.xvt) } else { (&self.qt, &self.vt) };
+        let at = aba(&self.target.model, &mut self.tdata, qt, vt, &[0.0; 6], Some(std::slice::from_ref(f)));
+        std::array::from_fn(|k| at[k])
+    }
+
+    /// One stage of the W-methods' linear system, with coefficient `c` and `W` in `w_factor`.
+    /// On entry `kv[iv]` holds `M r_v`, `kv[iq]` holds `r_q` and `z_rhs` the integral states'
+    /// `r_z` (0 for DOFs without one); on exit they hold `k_v` from
+    /// `W k_v = M r_v - c (K + c a_z) r_q - c r_z`, `k_q = r_q + c k_v` and
+    /// `k_z = r_z + c (a_z k_q + b_z k_v)`.
+    fn solve_w(&mut self, c: f64, iv: usize, iq: usize) {
+        let nv = self.v.len();
+        for d in 0..nv {
+            self.kv[iv][d] =
+                self.kv[iv][d] - c * (self.slope_k[d] + c * self.slope_za[d]) * self.kv[iq][d] - c * self.z_rhs[d];
+        }
+        let tree = self.robot.model.reduction().dof_tree();
+        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[iv]);
+        for d in 0..nv {
+            self.kv[iq][d] += c * self.kv[iv][d];
+            self.z_rhs[d] += c * (self.slope_za[d] * self.kv[iq][d] + self.slope_zb[d] * self.kv[iv][d]);
         }
     }
 
@@ -906,9 +950,10 @@ impl Simulation {
         }
     }
 
-    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)` (from `m_start`) into `w_factor`.
+    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)`, with `M` the reduced mass matrix of the
+    /// last dynamics evaluation, into `w_factor`.
     fn factor_w(&mut self, c: f64, t: f64) -> std::result::Result<(), SimError> {
-        self.w_factor.copy_from(&self.m_start);
+        self.w_factor.copy_from(&self.rdata.mass_matrix_r);
         for d in 0..self.v.len() {
             let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
             self.w_factor[(d, d)] += c * self.slope_d[d] + c * c * (self.slope_k[d] + zb + c * za);
@@ -922,14 +967,8 @@ impl Simulation {
     /// `recorder`; changes no state (the clamp counters are restored), so the step that follows
     /// is unaffected.
     fn observe(&mut self, recorder: &mut Recorder) -> std::result::Result<(), SimError> {
-        let t = self.t;
         let clamp_counts: [u64; 2] = std::array::from_fn(|a| self.arms[a].controller.clamp_events());
-        self.forces(false, true);
-        self.control_rates(false);
-        for a in &self.arms {
-            finite("robot.command", &a.command, t)?;
-        }
-        self.apply_commands(false);
+        self.evaluate_loop(false, 0.0)?;
         recorder.push(self);
         for (a, arm) in self.arms.iter_mut().enumerate() {
             arm.controller.set_clamp_events(clamp_counts[a]);
@@ -949,13 +988,7 @@ impl Simulation {
         let c = 2.0 / 3.0 * h;
         let nv = self.v.len();
         // ---- the extrapolated state y^ at t + h
-        let mut u6 = [0.0; 6];
-        u6.copy_from_slice(&self.dq_prev[..6]);
-        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
-        Joint::Free.integrate(&qb, &u6, &mut self.xq[..7]);
-        for k in 7..self.q.len() {
-            self.xq[k] = self.q[k] + self.dq_prev[k - 1];
-        }
+        integrate_reduced(&self.q, &self.dq_prev, &mut self.xq);
         for d in 0..nv {
             self.xv[d] = 2.0 * self.v[d] - self.v_prev[d];
         }
@@ -974,67 +1007,42 @@ impl Simulation {
             arm.x_now = x;
             arm.set_internal_state(&xe[..n]);
         }
-        self.t = t + h;
-        let f_target = self.forces(true, false);
-        self.control_rates(true);
-        self.t = t;
+        let f_target = self.evaluate_loop(true, h)?;
         // the step's contact records (for the contact memory and event detection) are those of y^
         self.records.copy_from_slice(&self.stage_records);
         self.target_wrench = f_target;
-        for a in &self.arms {
-            finite("robot.command", &a.command, t + h)?;
-        }
-        self.apply_commands(true);
         // slopes and the rates at y^ (x_start: the extrapolated internal states)
         self.gather_slopes();
         let model = &self.robot.model;
         reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.xq, &self.xv, Some(&self.f_robot));
-        self.m_start.copy_from(&self.rdata.mass_matrix_r);
         self.factor_w(c, t + h)?;
-        // r_q = -2/3 (u_n - u_n-1) + c v^ (tangent at y_n: u_n = 0, u_n-1 = -dq_prev) -> kv[1]
+        // D = y_n+1 - y^: r_q = -2/3 (u_n - u_n-1) + c v^ (tangent at y_n: u_n = 0,
+        // u_n-1 = -dq_prev) in kv[1], M r_v = -2/3 M (v_n - v_n-1) + c (tau - h) in kv[0],
+        // r_z = -2/3 (z_n - z_n-1) + c z_dot^
         for d in 0..nv {
             self.kv[1][d] = -2.0 / 3.0 * self.dq_prev[d] + c * self.xv[d];
             self.scratch_nv[d] = self.v[d] - self.v_prev[d];
         }
-        // W D_v = -2/3 M (v_n - v_n-1) + c (tau - h) - c (K + c a) r_q - c r_z
         for i in 0..nv {
             let mut m_dv = 0.0;
             for j in 0..nv {
-                m_dv += self.m_start[(i, j)] * self.scratch_nv[j];
+                m_dv += self.rdata.mass_matrix_r[(i, j)] * self.scratch_nv[j];
             }
-            let r_z = self.z_index[i].map_or(0.0, |(a, k)| {
+            self.kv[0][i] = -2.0 / 3.0 * m_dv + c * (self.tau[i] - self.rdata.bias_r[i]);
+            self.z_rhs[i] = self.z_index[i].map_or(0.0, |(a, k)| {
                 let arm = &self.arms[a];
                 -2.0 / 3.0 * (arm.x_now[k] - arm.x_prev[k]) + c * arm.rate1[k]
             });
-            self.kv[0][i] = -2.0 / 3.0 * m_dv + c * (self.tau[i] - self.rdata.bias_r[i])
-                - c * (self.slope_k[i] + c * self.slope_za[i]) * self.kv[1][i]
-                - c * r_z;
         }
-        let tree = self.robot.model.reduction().dof_tree();
-        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[0]);
-        // D_q = r_q + c D_v; D_z = r_z + c (a D_q + b D_v)
-        for d in 0..nv {
-            self.kv[1][d] += c * self.kv[0][d];
-        }
+        self.solve_w(c, 0, 1);
         // ---- the new state
         for d in 0..nv {
             self.v_prev[d] = self.v[d];
             self.v[d] = self.xv[d] + self.kv[0][d];
             self.dq_prev[d] += self.kv[1][d];
         }
-        u6.copy_from_slice(&self.dq_prev[..6]);
-        Joint::Free.integrate(&qb, &u6, &mut self.q[..7]);
-        for k in 7..self.q.len() {
-            self.q[k] += self.dq_prev[k - 1];
-        }
-        let at = aba(
-            &self.target.model,
-            &mut self.tdata,
-            &self.xqt,
-            &self.xvt,
-            &[0.0; 6],
-            Some(std::slice::from_ref(&f_target)),
-        );
+        integrate_reduced_in_place(&mut self.q, &self.dq_prev);
+        let at = self.target_acceleration(true, &f_target);
         for k in 0..6 {
             let vt_new = 4.0 / 3.0 * self.vt[k] - 1.0 / 3.0 * self.vt_prev[k] + c * at[k];
             self.dqt_prev[k] = self.dqt_prev[k] / 3.0 + c * self.xvt[k];
@@ -1044,14 +1052,12 @@ impl Simulation {
         let qt0 = self.qt;
         Joint::Free.integrate(&qt0, &self.dqt_prev, &mut self.qt);
         // internal states: explicit BDF2, except the integral states z in the implicit part,
-        // z_n+1 = z^ + D_z with D_z = r_z + c (a D_q + b D_v)
+        // z_n+1 = z^ + D_z
         let mut implicit = [[false; MAX_INTERNAL]; 2];
         for d in 0..nv {
             if let Some((a, k)) = self.z_index[d] {
                 let arm = &mut self.arms[a];
-                let r_z = -2.0 / 3.0 * (arm.x_now[k] - arm.x_prev[k]) + c * arm.rate1[k];
-                let dz = r_z + c * (self.slope_za[d] * self.kv[1][d] + self.slope_zb[d] * self.kv[0][d]);
-                arm.rate2[k] = 2.0 * arm.x_now[k] - arm.x_prev[k] + dz;
+                arm.rate2[k] = 2.0 * arm.x_now[k] - arm.x_prev[k] + self.z_rhs[d];
                 implicit[a][k] = true;
             }
         }
@@ -1088,64 +1094,37 @@ impl Simulation {
         let gh = GAMMA * h;
         let nv = self.v.len();
         // ---- stage 1 at y_n
-        let f_target = self.forces(false, true);
-        self.control_rates(false);
-        for a in &self.arms {
-            finite("robot.command", &a.command, t)?;
-        }
-        self.apply_commands(false);
+        let f_target = self.evaluate_loop(false, 0.0)?;
         if let Some(r) = recorder {
             r.push(self);
         }
         let clamp_counts: [u64; 2] = std::array::from_fn(|a| self.arms[a].controller.clamp_events());
         self.gather_slopes();
         let model = &self.robot.model;
-        let tree = model.reduction().dof_tree();
         reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.q, &self.v, Some(&self.f_robot));
+        // M_n is needed again at stage 2, after the stage's dynamics overwrote it
         self.m_start.copy_from(&self.rdata.mass_matrix_r);
-        self.w_factor.copy_from(&self.rdata.mass_matrix_r);
+        self.factor_w(gh, t)?;
+        // k1: kv[0] (velocity part), kv[1] (configuration part, tangent), z in z_rhs:
+        // M r_v = tau - h, r_q = v, r_z = z_dot
         for d in 0..nv {
-            let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
-            self.w_factor[(d, d)] += gh * self.slope_d[d] + gh * gh * (self.slope_k[d] + zb + gh * za);
+            self.kv[0][d] = self.tau[d] - self.rdata.bias_r[d];
+            self.kv[1][d] = self.v[d];
+            self.z_rhs[d] = self.z_index[d].map_or(0.0, |(a, i)| self.arms[a].rate1[i]);
         }
-        crate::dynamics::cholesky::ltdl_in_place(&mut self.w_factor, tree)
-            .map_err(|source| SimError::Dynamics { t, source })?;
-        // k1: kv[0] (velocity part), kv[1] (configuration part, tangent)
-        // W k_v = M r_v - gamma h (K + gamma h a) r_q - gamma h r_z, with the integral states
-        // z in the implicit part: k_z = r_z + gamma h (a k_q + b k_v)
+        self.solve_w(gh, 0, 1);
         for d in 0..nv {
-            let r_z = self.z_index[d].map_or(0.0, |(a, i)| self.arms[a].rate1[i]);
-            self.kv[0][d] = self.tau[d]
-                - self.rdata.bias_r[d]
-                - gh * (self.slope_k[d] + gh * self.slope_za[d]) * self.v[d]
-                - gh * r_z;
-        }
-        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[0]);
-        for d in 0..nv {
-            self.kv[1][d] = self.v[d] + gh * self.kv[0][d];
             if let Some((a, i)) = self.z_index[d] {
-                self.arms[a].rate1[i] += gh * (self.slope_za[d] * self.kv[1][d] + self.slope_zb[d] * self.kv[0][d]);
+                self.arms[a].rate1[i] = self.z_rhs[d];
             }
         }
-        let at = aba(
-            &self.target.model,
-            &mut self.tdata,
-            &self.qt,
-            &self.vt,
-            &[0.0; 6],
-            Some(std::slice::from_ref(&f_target)),
-        );
-        self.kvt[0].copy_from_slice(at.as_slice());
+        self.kvt[0] = self.target_acceleration(false, &f_target);
         // ---- stage state y_n + h k1
+        for d in 0..nv {
+            self.scratch_nv[d] = h * self.kv[1][d];
+        }
+        integrate_reduced(&self.q, &self.scratch_nv, &mut self.xq);
         let mut step = [0.0; 6];
-        for k in 0..6 {
-            step[k] = h * self.kv[1][k];
-        }
-        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
-        Joint::Free.integrate(&qb, &step, &mut self.xq[..7]);
-        for k in 7..self.q.len() {
-            self.xq[k] = self.q[k] + h * self.kv[1][k - 1];
-        }
         for d in 0..nv {
             self.xv[d] = self.v[d] + h * self.kv[0][d];
         }
@@ -1163,14 +1142,7 @@ impl Simulation {
             arm.set_internal_state(&x[..n]);
         }
         // ---- stage 2 at t + h
-        self.t = t + h;
-        let f_target2 = self.forces(true, false);
-        self.control_rates(true);
-        self.t = t;
-        for a in &self.arms {
-            finite("robot.command", &a.command, t + h)?;
-        }
-        self.apply_commands(true);
+        let f_target2 = self.evaluate_loop(true, h)?;
         let model = &self.robot.model;
         let tree = model.reduction().dof_tree();
         reduced_dynamics_on_kinematics(model, &mut self.rdata, &self.xq, &self.xv, Some(&self.f_robot));
@@ -1195,44 +1167,29 @@ impl Simulation {
                 arm.rate2[k] = r2[k] - 2.0 * arm.rate1[k];
             }
         }
-        // W k2_v = M_n f2_v - gamma h (K + gamma h a) f2_q - gamma h f2_z
+        // k2 with M r_v = M_n f2_v, r_q = f2_q, r_z = f2_z
         for i in 0..nv {
             let mut s = 0.0;
             for j in 0..nv {
                 s += self.m_start[(i, j)] * self.scratch_nv[j];
             }
-            let r_z = self.z_index[i].map_or(0.0, |(a, k)| self.arms[a].rate2[k]);
-            self.kv[2][i] = s - gh * (self.slope_k[i] + gh * self.slope_za[i]) * self.kv[3][i] - gh * r_z;
+            self.kv[2][i] = s;
+            self.z_rhs[i] = self.z_index[i].map_or(0.0, |(a, k)| self.arms[a].rate2[k]);
         }
-        crate::dynamics::cholesky::ltdl_solve_in_place(&self.w_factor, tree, &mut self.kv[2]);
+        self.solve_w(gh, 2, 3);
         for d in 0..nv {
-            self.kv[3][d] += gh * self.kv[2][d];
             if let Some((a, i)) = self.z_index[d] {
-                self.arms[a].rate2[i] += gh * (self.slope_za[d] * self.kv[3][d] + self.slope_zb[d] * self.kv[2][d]);
+                self.arms[a].rate2[i] = self.z_rhs[d];
             }
         }
-        let at = aba(
-            &self.target.model,
-            &mut self.tdata,
-            &self.xqt,
-            &self.xvt,
-            &[0.0; 6],
-            Some(std::slice::from_ref(&f_target2)),
-        );
-        self.kvt[1].copy_from_slice(at.as_slice());
+        self.kvt[1] = self.target_acceleration(true, &f_target2);
         // ---- combine: y_n+1 = y_n + h (3/2 k1 + 1/2 k2); Heun's for the explicit parts
         for d in 0..nv {
             self.scratch_nv[d] = h * (1.5 * self.kv[1][d] + 0.5 * self.kv[3][d]);
             self.v_prev[d] = self.v[d];
             self.v[d] += h * (1.5 * self.kv[0][d] + 0.5 * self.kv[2][d]);
         }
-        let qb: [f64; 7] = std::array::from_fn(|k| self.q[k]);
-        let mut dq6 = [0.0; 6];
-        dq6.copy_from_slice(&self.scratch_nv[..6]);
-        Joint::Free.integrate(&qb, &dq6, &mut self.q[..7]);
-        for k in 7..self.q.len() {
-            self.q[k] += self.scratch_nv[k - 1];
-        }
+        integrate_reduced_in_place(&mut self.q, &self.scratch_nv);
         for k in 0..6 {
             step[k] = 0.5 * h * (self.vt[k] + self.xvt[k]);
             self.vt_prev[k] = self.vt[k];
@@ -1433,6 +1390,30 @@ fn end_stop(x: f64, xd: f64, lo: f64, hi: f64) -> f64 {
         (-K * (x - hi) - C * xd).min(0.0)
     } else {
         0.0
+    }
+}
+
+/// Total normal force of arm `a`'s three tips [N].
+fn effector_normal_force(records: &[ContactRecord], a: usize) -> f64 {
+    records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum()
+}
+
+/// `out = q (+) dq` on the reduced coordinates: the base (coordinates 0-6) by the free joint's
+/// SE(3) exponential of `dq[0..6]`, every other coordinate (1-DOF, velocity index k - 1)
+/// additively.
+fn integrate_reduced(q: &[f64], dq: &[f64], out: &mut [f64]) {
+    Joint::Free.integrate(&q[..7], &dq[..6], &mut out[..7]);
+    for k in 7..q.len() {
+        out[k] = q[k] + dq[k - 1];
+    }
+}
+
+/// [`integrate_reduced`] in place.
+fn integrate_reduced_in_place(q: &mut [f64], dq: &[f64]) {
+    let qb: [f64; 7] = std::array::from_fn(|k| q[k]);
+    Joint::Free.integrate(&qb, &dq[..6], &mut q[..7]);
+    for k in 7..q.len() {
+        q[k] += dq[k - 1];
     }
 }
 
