@@ -11,12 +11,16 @@ v = [v_body, omega_body]).
 Models:
   dual_arm       models/dual_arm.urdf, free base (Pinocchio's own URDF parser)
   dual_arm_fixed the same with the root welded to the world
+  dual_arm_world the same with a massless `world` root link and a `floating` joint to the base
+                 (the ROS pattern; Pinocchio's parser, no root joint added)
   random_std     `detumble random-tree --seed 11 --bodies 30` (revolute, prismatic, fixed joints;
                  Pinocchio's URDF parser)
   random_sph     `detumble random-tree --seed 5 --bodies 40 --spherical` (adds spherical joints,
                  a detumble URDF extension that urdfdom rejects: the Pinocchio model is built
                  joint by joint from the same file with pin.Model.addJoint)
 
+Also compared: centre of mass, centroidal momentum and kinetic energy (pose-dependent, so a wrong
+quaternion order or base placement cannot pass).
 Pass: every quantity agrees to <= 1e-9 relative (max-norm error / max-norm of Pinocchio's value).
 Usage: python tools/pinocchio_crosscheck.py [--detumble target/debug/detumble] [--states 100]
 """
@@ -103,6 +107,8 @@ def check(name, urdf_path, base, builder, exe, nstates, seed):
     urdf_text = open(urdf_path).read()
     if builder == "urdf":
         model = pin.buildModelFromUrdf(urdf_path, pin.JointModelFreeFlyer()) if base == "free" else pin.buildModelFromUrdf(urdf_path)
+    elif builder == "urdf_world":
+        model = pin.buildModelFromUrdf(urdf_path)  # the file's own floating joint
     else:
         model = manual_model(urdf_text)
     model.gravity = pin.Motion.Zero()  # orbital free fall: Pinocchio's default is -9.81 z
@@ -148,7 +154,7 @@ def check(name, urdf_path, base, builder, exe, nstates, seed):
         json.dump({"states": states}, open(sp, "w"))
         subprocess.run([exe, "dynamics", urdf_path, sp, "--base", base, "--out", op], check=True)
         ours = json.load(open(op))["states"]
-    worst = {"M": 0.0, "h": 0.0, "ddq_aba": 0.0, "ddq_crba": 0.0}
+    worst = {"M": 0.0, "h": 0.0, "ddq_aba": 0.0, "ddq_crba": 0.0, "com": 0.0, "momentum": 0.0, "energy": 0.0}
     for s, o in zip(states, ours):
         qp = np.zeros(model.nq); qp[pq] = s["q"]
         vp = np.zeros(model.nv); vp[pv] = s["v"]
@@ -166,6 +172,22 @@ def check(name, urdf_path, base, builder, exe, nstates, seed):
         worst["h"] = max(worst["h"], rel(hp, h))
         worst["ddq_aba"] = max(worst["ddq_aba"], rel(ap, a))
         worst["ddq_crba"] = max(worst["ddq_crba"], rel(cp, a))
+        # pose-dependent quantities (M, h and the accelerations are invariant to the base pose at
+        # zero gravity, so a wrong quaternion order would pass them): centre of mass, centroidal
+        # momentum (world axes, about the CoM) and kinetic energy
+        # Pinocchio leaves out what is welded to the universe (model.inertias[0], the root link
+        # of a fixed base); detumble counts it: add it back, and compare the angular momentum
+        # about the world origin, which the welded link (at rest) does not change
+        com = pin.centerOfMass(model, data, qp)
+        m_moving, i0 = data.mass[0], model.inertias[0]
+        com_all = (m_moving * com + i0.mass * i0.lever) / (m_moving + i0.mass)
+        worst["com"] = max(worst["com"], rel(np.array(o["center_of_mass"]), com_all))
+        hg = pin.computeCentroidalMomentum(model, data, qp, vp)
+        h_origin = np.concatenate([hg.linear, hg.angular + np.cross(com, hg.linear)])
+        ours_h = np.concatenate([o["momentum"]["linear"], o["momentum"]["angular_origin"]])
+        worst["momentum"] = max(worst["momentum"], rel(ours_h, h_origin))
+        ke = pin.computeKineticEnergy(model, data, qp, vp)
+        worst["energy"] = max(worst["energy"], abs(o["kinetic_energy"] - ke) / max(abs(ke), 1e-300))
     ok = all(v <= TOL for v in worst.values())
     print(f"{name:<15} nq={nq:<3} nv={nv:<3} states={nstates}  " + "  ".join(f"{k} {v:.2e}" for k, v in worst.items()) + ("  ok" if ok else "  FAIL"))
     return ok
@@ -184,9 +206,21 @@ def main():
         open(std, "w").write(subprocess.run([exe, "random-tree", "--seed", "11", "--bodies", "30"], check=True, capture_output=True, text=True).stdout)
         open(sph, "w").write(subprocess.run([exe, "random-tree", "--seed", "5", "--bodies", "40", "--spherical"], check=True, capture_output=True, text=True).stdout)
         dual = os.path.join(ROOT, "models", "dual_arm.urdf")
+        # the ROS free-base pattern: a massless `world` link and one `floating` joint under it
+        world = os.path.join(tmp, "dual_arm_world.urdf")
+        tree = ET.parse(dual)
+        robot = tree.getroot()
+        has_parent = {j.find("child").get("link") for j in robot.findall("joint")}
+        (base_link,) = [l.get("name") for l in robot.findall("link") if l.get("name") not in has_parent]
+        ET.SubElement(robot, "link", name="world")
+        fj = ET.SubElement(robot, "joint", name="world_joint", type="floating")
+        ET.SubElement(fj, "parent", link="world")
+        ET.SubElement(fj, "child", link=base_link)
+        tree.write(world)
         results = [
             check("dual_arm", dual, "free", "urdf", exe, args.states, 1),
             check("dual_arm_fixed", dual, "fixed", "urdf", exe, args.states, 2),
+            check("dual_arm_world", world, "free", "urdf_world", exe, args.states, 5),
             check("random_std", std, "free", "urdf", exe, args.states, 3),
             check("random_sph", sph, "free", "manual", exe, args.states, 4),
         ]

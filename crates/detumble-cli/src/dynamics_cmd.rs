@@ -80,86 +80,6 @@ pub struct RandomTreeArgs {
     no_fixed: bool,
 }
 
-/// One input state; `None` entries are JSON `null` (what serializers write for NaN).
-#[derive(Debug)]
-struct StateIn {
-    q: Vec<Option<f64>>,
-    v: Vec<Option<f64>>,
-    tau: Option<Vec<Option<f64>>>,
-}
-
-const STATES_FORMAT: &str =
-    r#"expected {"states": [{"q": [...], "v": [...], "tau": [...]}]} or a bare array of states"#;
-
-fn json_kind(v: &serde_json::Value) -> &'static str {
-    use serde_json::Value;
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
-}
-
-/// Parses a states file; every error names the offending field (e.g. `states[2].tau[5]`).
-/// (Hand-rolled rather than `serde(untagged)`, whose errors name no field.)
-fn parse_states(file: &str, text: &str) -> Result<Vec<StateIn>> {
-    use serde_json::Value;
-    let value: Value = serde_json::from_str(text).map_err(|e| {
-        anyhow::anyhow!("{file}: not valid JSON ({e}); {STATES_FORMAT} (NaN and Infinity are not valid JSON)")
-    })?;
-    let list = match value {
-        Value::Array(a) => a,
-        Value::Object(mut o) => {
-            if let Some(k) = o.keys().find(|k| *k != "states") {
-                anyhow::bail!("{file}: unknown top-level field `{k}`; {STATES_FORMAT}");
-            }
-            match o.remove("states") {
-                Some(Value::Array(a)) => a,
-                Some(other) => anyhow::bail!("{file}: states must be an array, found {}", json_kind(&other)),
-                None => anyhow::bail!("{file}: missing field `states`; {STATES_FORMAT}"),
-            }
-        }
-        other => anyhow::bail!("{file}: found {} at the top level; {STATES_FORMAT}", json_kind(&other)),
-    };
-    let mut states = Vec::with_capacity(list.len());
-    for (k, s) in list.into_iter().enumerate() {
-        let Value::Object(fields) = s else {
-            anyhow::bail!("{file}: states[{k}] must be an object, found {}; {STATES_FORMAT}", json_kind(&s));
-        };
-        let (mut q, mut v, mut tau) = (None, None, None);
-        for (name, val) in fields {
-            let slot = match name.as_str() {
-                "q" => &mut q,
-                "v" => &mut v,
-                "tau" => &mut tau,
-                _ => anyhow::bail!("{file}: states[{k}].{name}: unknown field (expected `q`, `v` or `tau`)"),
-            };
-            let Value::Array(items) = val else {
-                anyhow::bail!("{file}: states[{k}].{name} must be an array of numbers, found {}", json_kind(&val));
-            };
-            let nums = items
-                .iter()
-                .enumerate()
-                .map(|(i, x)| match x {
-                    Value::Null => Ok(None),
-                    Value::Number(n) => Ok(n.as_f64()),
-                    other => Err(anyhow::anyhow!(
-                        "{file}: states[{k}].{name}[{i}] must be a number, found {}",
-                        json_kind(other)
-                    )),
-                })
-                .collect::<Result<Vec<_>>>()?;
-            *slot = Some(nums);
-        }
-        let missing = |n: &str| anyhow::anyhow!("{file}: states[{k}].{n}: missing field");
-        states.push(StateIn { q: q.ok_or_else(|| missing("q"))?, v: v.ok_or_else(|| missing("v"))?, tau });
-    }
-    Ok(states)
-}
-
 #[derive(Serialize)]
 struct Momentum {
     /// linear momentum, world frame [kg m/s]
@@ -201,17 +121,6 @@ struct Output {
     states: Vec<StateOut>,
 }
 
-fn to_values(field: &str, vals: &[Option<f64>]) -> Result<Vec<f64>> {
-    vals.iter()
-        .enumerate()
-        .map(|(k, x)| {
-            x.ok_or_else(|| {
-                anyhow::anyhow!("{field}[{k}] is null (NaN or infinity?); every entry must be a finite number")
-            })
-        })
-        .collect()
-}
-
 /// Adds the joint and body of a failing mass-matrix pivot to the error (`to_tree` maps the
 /// pivot's index to a tree DOF); other errors pass through.
 fn name_pivot(model: &Model, err: detumble::Error, to_tree: impl Fn(usize) -> usize) -> anyhow::Error {
@@ -236,19 +145,15 @@ fn v3(v: &detumble::math::Vec3) -> [f64; 3] {
 /// Runs `detumble dynamics`.
 pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
     let model = load_urdf(&args.urdf, args.base.into()).with_context(|| format!("loading {}", args.urdf.display()))?;
-    let text = std::fs::read_to_string(&args.states).with_context(|| format!("reading {}", args.states.display()))?;
-    let states = parse_states(&args.states.display().to_string(), &text)?;
+    let text = crate::sim_cmd::read_text(&args.states)?;
+    let states = detumble::states::parse_states(&args.states.display().to_string(), &text)?;
     let (nq, nv) = (model.nq(), model.nv());
     let mut data = Data::new(&model);
     let mut out = Vec::with_capacity(states.len());
     for (k, s) in states.iter().enumerate() {
         let field = |name: &str| format!("states[{k}].{name}");
-        let q = to_values(&field("q"), &s.q)?;
-        let v = to_values(&field("v"), &s.v)?;
-        let tau = match &s.tau {
-            Some(t) => to_values(&field("tau"), t)?,
-            None => vec![0.0; nv],
-        };
+        let (q, v) = (s.q.clone(), s.v.clone());
+        let tau = s.tau.clone().unwrap_or_else(|| vec![0.0; nv]);
         check_configuration(&model, &field("q"), &q)?;
         check_vector(&field("v"), &v, nv)?;
         check_vector(&field("tau"), &tau, nv)?;
@@ -272,7 +177,9 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
             let mut q_r = vec![0.0; red.nq()];
             red.reduce_q(&q, &mut q_r);
             let v_r: Vec<f64> = red.reduced_v_to_tree().iter().map(|&t| v[t]).collect();
-            let tau_r: Vec<f64> = red.reduced_v_to_tree().iter().map(|&t| tau[t]).collect();
+            // tau_r = G^T tau: a force at a follower acts on its driver through the coupling
+            let mut tau_r = vec![0.0; red.nv()];
+            red.reduce_force(&q_r, &tau, &mut tau_r);
             let ddq = reduced_forward_dynamics(&model, &mut data, &q_r, &v_r, &tau_r, None)
                 .map_err(|e| name_pivot(&model, e, |k| red.reduced_v_to_tree()[k]))
                 .with_context(|| field("q"))?
@@ -286,6 +193,25 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
                 ddq,
             })
         };
+        let finite = |what: &str, x: &[f64]| -> Result<()> {
+            match x.iter().position(|v| !v.is_finite()) {
+                Some(i) => anyhow::bail!(
+                    "{}: the {what} is not finite at index {i} (the state's numbers are out of range)",
+                    field("q")
+                ),
+                None => Ok(()),
+            }
+        };
+        finite("mass matrix", data.mass_matrix.as_slice())?;
+        finite("bias force", &bias)?;
+        finite("ABA acceleration", &ddq_aba)?;
+        finite("CRBA acceleration", &ddq_crba)?;
+        finite("momentum", &[h.lin.x, h.lin.y, h.lin.z, h.ang.x, h.ang.y, h.ang.z])?;
+        finite("centre of mass", &[com.x, com.y, com.z, ke])?;
+        if let Some(r) = &reduced {
+            finite("reduced bias force", &r.bias)?;
+            finite("reduced acceleration", &r.ddq)?;
+        }
         out.push(StateOut {
             mass_matrix,
             bias,
@@ -311,7 +237,9 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
     };
     let json = serde_json::to_string(&output)?;
     match args.out {
-        Some(p) => std::fs::write(&p, json).with_context(|| format!("writing {}", p.display()))?,
+        Some(p) => {
+            detumble::files::write_user_file(&p, json.as_bytes())?;
+        }
         None => write_stdout(&json)?,
     }
     Ok(())

@@ -3,33 +3,24 @@
 
 use crate::dynamics_cmd::write_stdout;
 use crate::plot::{save, Chart, Series, Style};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use detumble::envelope::analyze;
 use detumble::robot::adjust::{table3, TABLE3_DQ_DEG, TABLE3_Q0_DEG};
 use detumble::robot::{EffectorGeometry, RobotParams};
 use detumble::target::TargetParams;
-use serde::de::DeserializeOwned;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Reads a TOML file holding either the table `key` (as in a scenario file) or its fields at
-/// the top level. Errors name the file, line and field.
-pub fn load_table<T: DeserializeOwned + Default>(path: Option<&Path>, key: &str) -> Result<T> {
+/// the top level, checked by `validate`. Errors name the file, line and field once.
+pub fn load_table<T>(path: Option<&Path>, key: &str, validate: impl FnOnce(&T) -> detumble::Result<()>) -> Result<T>
+where
+    T: serde::de::DeserializeOwned + serde::Serialize + Default,
+{
     let Some(path) = path else { return Ok(T::default()) };
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    if table.contains_key(key) {
-        let sub = table.get(key).cloned().unwrap_or(toml::Value::Table(Default::default()));
-        let others: Vec<&String> = table.keys().filter(|k| k.as_str() != key).collect();
-        if !others.is_empty() {
-            anyhow::bail!("{}: unexpected top-level key(s) {:?} beside [{key}]", path.display(), others);
-        }
-        let s = toml::to_string(&sub)?;
-        toml::from_str::<T>(&s).map_err(|e| anyhow::anyhow!("{}: [{key}] {e}", path.display()))
-    } else {
-        toml::from_str::<T>(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-    }
+    let text = crate::sim_cmd::read_text(path)?;
+    Ok(detumble::sim::parse::parse_table(&text, &path.display().to_string(), key, validate)?)
 }
 
 /// Arguments of `detumble envelope`.
@@ -47,14 +38,9 @@ pub struct EnvelopeArgs {
 
 /// Runs `detumble envelope`.
 pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
-    let params: TargetParams = load_table(args.target.as_deref(), "target")?;
+    let params: TargetParams = load_table(args.target.as_deref(), "target", |t: &TargetParams| t.build().map(|_| ()))?;
     let target = params.build()?;
-    anyhow::ensure!(
-        args.dt.is_finite() && args.dt > 0.0 && args.dt <= 1.0,
-        "--dt must be in (0, 1] s, got {}",
-        args.dt
-    );
-    let r = analyze(&target, args.dt);
+    let r = analyze(&target, args.dt)?;
     let deg = f64::to_degrees;
     let axis = ["x", "y", "z"];
     let mut s = String::new();
@@ -113,7 +99,7 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
         r.extents[2][1],
         target.half_size.max()
     );
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let out = detumble::files::OutDir::create(&args.out)?;
     // figures: envelope projected on X-Y, tilt against time, jump against radius
     let origin = detumble::math::Vec3::new(target.q0[0], target.q0[1], target.q0[2]);
     let window: Vec<_> =
@@ -142,7 +128,7 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
             series,
             equal_aspect: true,
         },
-        &args.out.join("envelope_xy"),
+        &out.path().join("envelope_xy"),
     )?;
     let n0 = |smp: &detumble::envelope::Sample| {
         let mut a = detumble::math::Vec3::zeros();
@@ -159,7 +145,7 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
             series: vec![Series { label: String::new(), points: tilt.clone(), style: Style::Line }],
             equal_aspect: false,
         },
-        &args.out.join("tilt"),
+        &out.path().join("tilt"),
     )?;
     let jumps: Vec<(f64, f64)> = r.jumps.iter().map(|&(rho, j)| (rho, 100.0 * j)).collect();
     let rmax = r.jumps.iter().map(|x| x.0).fold(0.0, f64::max);
@@ -178,18 +164,18 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
             ],
             equal_aspect: false,
         },
-        &args.out.join("jump"),
+        &out.path().join("jump"),
     )?;
     let mut csv = String::from("t_s,tilt_deg\n");
     tilt.iter().for_each(|(t, a)| {
         let _ = writeln!(csv, "{t},{a}");
     });
-    std::fs::write(args.out.join("tilt.csv"), csv)?;
+    out.write("tilt.csv", csv.as_bytes())?;
     let mut csv = String::from("rho_m,jump_m\n");
     r.jumps.iter().for_each(|(a, b)| {
         let _ = writeln!(csv, "{a},{b}");
     });
-    std::fs::write(args.out.join("jump.csv"), csv)?;
+    out.write("jump.csv", csv.as_bytes())?;
     let _ = writeln!(s, "wrote {}/{{envelope_xy,tilt,jump}}.{{png,svg}}, tilt.csv, jump.csv", args.out.display());
     write_stdout(&s)
 }
@@ -198,7 +184,7 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
 #[derive(Args, Debug)]
 pub struct EffectorArgs {
     /// Extra drive positions x_c [m] to tabulate.
-    #[arg(long = "xc")]
+    #[arg(long = "xc", allow_negative_numbers = true)]
     xc: Vec<f64>,
     /// Robot parameters (TOML: a `[robot]` table or its fields) for the effector geometry.
     #[arg(long)]
@@ -207,9 +193,21 @@ pub struct EffectorArgs {
 
 /// Runs `detumble effector`.
 pub fn run_effector(args: EffectorArgs) -> Result<()> {
-    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot", |p: &RobotParams| p.build().map(|_| ()))?;
     let eff: EffectorGeometry = params.hand.geometry();
     eff.validate().map_err(|(f, r)| anyhow::anyhow!("robot.hand.{f}: {r}"))?;
+    for &x in &args.xc {
+        anyhow::ensure!(x.is_finite(), "--xc: must be a finite number, got {}", detumble::error::num(x));
+        eff.check_xc(x).map_err(|r| anyhow::anyhow!("--xc {}: {r}", detumble::error::num(x)))?;
+    }
+    for x in [eff.xc_min, eff.xc_max].iter().chain(&args.xc) {
+        let row = [eff.theta(*x), eff.axial_reach(*x), eff.tip_circle_radius(*x), eff.reach_slope(*x)];
+        anyhow::ensure!(
+            row.iter().all(|v| v.is_finite()),
+            "robot.hand: the effector's geometry at x_c = {} m is not finite (its numbers are out of range)",
+            detumble::error::num(*x)
+        );
+    }
     let mut s = String::new();
     let _ = writeln!(s, "Deformation range of the end-effector (paper Table 1; closed state per erratum E3)");
     let _ = writeln!(
@@ -233,7 +231,6 @@ pub fn run_effector(args: EffectorArgs) -> Result<()> {
     row(&mut s, "closed", eff.xc_max, "0.350, 30.000, 0.433, 0.250");
     row(&mut s, "opened", eff.xc_min, "0.050, 75.964, 0.121, 0.485");
     for &x in &args.xc {
-        eff.check_xc(x).map_err(|r| anyhow::anyhow!("--xc: {r}"))?;
         row(&mut s, "asked", x, "");
     }
     let _ = writeln!(s, "The paper's closed x_c = 0.350 m gives theta = {:.3}°; its theta, L_c and r_c belong to x_c = 0.2*sqrt(3) = 0.3464 m.", eff.theta(0.35).to_degrees());
@@ -246,14 +243,19 @@ pub struct AdjustArgs {
     /// Robot parameters (TOML: a `[robot]` table or its fields); paper defaults when omitted.
     robot: Option<PathBuf>,
     /// Retreat of the tip-circle centre along the effector axis [m].
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
     retreat: f64,
 }
 
 /// Runs `detumble adjust`.
 pub fn run_adjust(args: AdjustArgs) -> Result<()> {
-    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot", |p: &RobotParams| p.build().map(|_| ()))?;
     let robot = params.build()?;
+    anyhow::ensure!(
+        args.retreat.is_finite() && args.retreat.abs() <= 1.0,
+        "--retreat: must be a finite distance of at most 1 m, got {} m",
+        detumble::error::num(args.retreat)
+    );
     let q0 = TABLE3_Q0_DEG.map(f64::to_radians);
     let xc0 = robot.effector.xc_max;
     let a = table3(&robot, q0, xc0, args.retreat)?;
@@ -312,9 +314,10 @@ pub struct RobotArgs {
 
 /// Runs `detumble robot`.
 pub fn run_robot(args: RobotArgs) -> Result<()> {
-    let params: RobotParams = load_table(args.robot.as_deref(), "robot")?;
+    let params: RobotParams = load_table(args.robot.as_deref(), "robot", |p: &RobotParams| p.build().map(|_| ()))?;
     let robot = params.build()?;
     let m = &robot.model;
+    anyhow::ensure!(m.total_mass().is_finite(), "robot: the total mass is not finite (its numbers are out of range)");
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -330,7 +333,7 @@ pub fn run_robot(args: RobotArgs) -> Result<()> {
         let _ = writeln!(s, "  arm {}: reduced DOF indices {:?} (joints 1-7, x_c)", k + 1, arm.dofs);
     }
     if let Some(p) = &args.urdf {
-        std::fs::write(p, detumble::model::urdf::to_urdf(m)?).with_context(|| format!("writing {}", p.display()))?;
+        detumble::files::write_user_file(p, detumble::model::urdf::to_urdf(m)?.as_bytes())?;
         let _ = writeln!(s, "wrote {}", p.display());
     }
     write_stdout(&s)

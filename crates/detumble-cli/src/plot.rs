@@ -140,11 +140,24 @@ where
 /// Writes `stem.png` and `stem.svg` (900 x 600 px).
 pub fn save(chart: &Chart, stem: &Path) -> Result<()> {
     register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    draw(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), chart)
-        .with_context(|| format!("drawing {}", png.display()))?;
-    draw(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), chart)
-        .with_context(|| format!("drawing {}", svg.display()))?;
+    let dir = stem.parent().unwrap_or(Path::new("."));
+    let name = stem.file_name().and_then(|n| n.to_str()).context("figure name")?;
+    // drawn under a fresh temporary name and renamed into place, so a symlink at the
+    // destination is replaced, never written through
+    let png = detumble::files::temp_path(dir, &format!("{name}.png"));
+    let svg = detumble::files::temp_path(dir, &format!("{name}.svg"));
+    let drawn = draw(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), chart)
+        .with_context(|| format!("drawing {}.png", stem.display()))
+        .and_then(|_| {
+            draw(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), chart)
+                .with_context(|| format!("drawing {}.svg", stem.display()))
+        });
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&png);
+        let _ = std::fs::remove_file(&svg);
+        return Err(e);
+    }
+    detumble::files::rename_into_place(&png, dir, &format!("{name}.png"))?;
+    detumble::files::rename_into_place(&svg, dir, &format!("{name}.svg"))?;
     Ok(())
 }

@@ -4,6 +4,7 @@ use crate::dynamics_cmd::write_stdout;
 use crate::plot::{save, Chart, Series, Style};
 use anyhow::{Context, Result};
 use clap::Args;
+use detumble::files::OutDir;
 use detumble::sim::builtin::{find, BUILTIN};
 use detumble::sim::output::{parse_scenario, run_to_folder, RunReport};
 use detumble::sim::record::Recorder;
@@ -29,19 +30,32 @@ pub struct RunArgs {
     no_plots: bool,
 }
 
-/// Loads a scenario by built-in name or file path, with overrides.
+/// Loads a scenario by built-in name or file path, with overrides. Errors name the source,
+/// line and field once (the library's located errors, without a second prefix).
 pub fn load_scenario(spec: &str, set: &[String]) -> Result<Scenario> {
     if let Some(b) = find(spec) {
-        return parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), set)
-            .with_context(|| format!("built-in scenario '{}'", b.name));
+        return Ok(parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), set)?);
     }
     let path = Path::new(spec);
-    if !path.exists() {
+    if !path.is_file() {
         let names: Vec<&str> = BUILTIN.iter().map(|b| b.name).collect();
         anyhow::bail!("'{spec}' is neither a built-in scenario ({}) nor a file", names.join(", "));
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    parse_scenario(&text, &path.display().to_string(), set).with_context(|| format!("scenario file {}", path.display()))
+    let text = read_text(path)?;
+    Ok(parse_scenario(&text, &path.display().to_string(), set)?)
+}
+
+/// Reads a UTF-8 text input of at most 64 MiB; errors name the path.
+pub fn read_text(path: &Path) -> Result<String> {
+    const MAX: u64 = 64 << 20;
+    let meta = std::fs::metadata(path).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    if !meta.is_file() {
+        anyhow::bail!("{}: not a file", path.display());
+    }
+    if meta.len() > MAX {
+        anyhow::bail!("{}: {} bytes; inputs of at most {MAX} bytes are read", path.display(), meta.len());
+    }
+    std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))
 }
 
 /// Progress of a run on stderr: a redrawn bar on a terminal, a line per 10 % otherwise (logs,
@@ -591,8 +605,14 @@ fn table5(p: &RunReport, s: &RunReport) -> Vec<Row> {
 /// met; errors are 2).
 pub fn run_paper(args: PaperArgs) -> Result<u8> {
     let names = ["sim2_ppasmc", "sim2_smc", "sim1_deformable", "sim1_undeformable"];
+    if let Some(o) = args.set.iter().find(|o| o.split('=').next().map(str::trim) == Some("name")) {
+        anyhow::bail!("--set {o}: `paper` names its four runs itself ({}); `name` cannot be set", names.join(", "));
+    }
     let scenarios: Vec<Scenario> = names.iter().map(|n| load_scenario(n, &args.set)).collect::<Result<_>>()?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let out_dir = OutDir::create(&args.out)?;
+    for n in names {
+        out_dir.check_run_destination(n)?;
+    }
     let t0 = std::time::Instant::now();
     // two workers (2 cores): the two long runs first, one per worker
     let order = [[0usize, 2], [1, 3]];
@@ -699,14 +719,14 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
     let _ = writeln!(md, "\n## The paper's claims ({held} of {} hold)\n", claims.len());
     md.push_str(&detumble::sim::claims::claims_markdown(&claims));
     let _ = writeln!(md, "\nAll four runs in {wall:.1} s wall.");
-    std::fs::write(args.out.join("table5.md"), &md)?;
+    out_dir.write("table5.md", md.as_bytes())?;
     let mut csv = String::from("quantity,paper_ppasmc,detumble_ppasmc,paper_smc,detumble_smc\n");
     for r in &rows {
         let q = |x: &str| format!("\"{}\"", x.replace('"', "'"));
         let _ = writeln!(csv, "{},{},{},{},{}", q(r.name), q(r.paper[0]), q(&r.ours[0]), q(r.paper[1]), q(&r.ours[1]));
     }
-    std::fs::write(args.out.join("table5.csv"), csv)?;
-    std::fs::write(args.out.join("claims.csv"), detumble::sim::claims::claims_csv(&claims))?;
+    out_dir.write("table5.csv", csv.as_bytes())?;
+    out_dir.write("claims.csv", detumble::sim::claims::claims_csv(&claims).as_bytes())?;
     write_stdout(&md)?;
     eprintln!("wrote {}/table5.md, table5.csv, claims.csv and one folder per run", args.out.display());
     let diverged = reports.iter().any(|r| r.error.is_some());
@@ -762,7 +782,7 @@ pub fn run_compare(args: CompareArgs) -> Result<()> {
     let mut tables: Vec<Vec<(String, String)>> = Vec::new();
     for p in &args.runs {
         let file = if p.is_dir() { p.join("summary.json") } else { p.clone() };
-        let text = std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+        let text = read_text(&file)?;
         let v: serde_json::Value =
             serde_json::from_str(&text).with_context(|| format!("{}: not a JSON run summary", file.display()))?;
         let summary = v
@@ -797,9 +817,9 @@ pub fn run_compare(args: CompareArgs) -> Result<()> {
     }
     write_stdout(&md)?;
     if let Some(out) = &args.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(out.join("compare.md"), &md)?;
-        std::fs::write(out.join("compare.csv"), &csv)?;
+        let out = OutDir::create(out)?;
+        out.write("compare.md", md.as_bytes())?;
+        out.write("compare.csv", csv.as_bytes())?;
     }
     Ok(())
 }

@@ -72,7 +72,7 @@ fn bad_scenario_files_exit_2_and_name_the_field() {
     let dir = tmp("bad");
     let cases = [
         ("unknown.toml", "name = \"x\"\nduraton = 5.0\n", "duraton"),
-        ("type.toml", "name = \"x\"\n\nduration = \"long\"\n", "line 3"),
+        ("type.toml", "name = \"x\"\n\nduration = \"long\"\n", "type.toml:3: duration:"),
         ("dt.toml", "dt = -1.0\n", "dt"),
         ("xc.toml", "[effector]\nxc_desired = 0.9\n", "effector.xc_desired"),
         ("nan.toml", "duration = nan\n", "duration"),
@@ -102,7 +102,7 @@ fn a_diverging_run_exits_2_and_keeps_its_files() {
             "--set",
             "effector.schedule=[0.0, 2.0]",
             "--set",
-            "contact.normal={law = \"linear\", stiffness = 1e14, damping = 0.0}",
+            "contact.normal={law = \"linear\", stiffness = 1e12, damping = 0.0}",
             "--no-plots",
             "--out",
         ])

@@ -93,13 +93,58 @@ fn angle(a: &Vec3, b: &Vec3) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
+/// Most samples [`analyze`] keeps (1.5 spin periods at `dt_sample`).
+pub const MAX_SAMPLES: f64 = 1e6;
+
+/// Most RK4 steps [`analyze`] takes (1.5 spin periods at `min(dt_sample, 1 ms)`).
+pub const MAX_STEPS: f64 = 5e7;
+
 /// Analyses the target's torque-free motion over about 1.5 spin periods, sampled at
-/// `dt_sample` [s] (integration at 1 ms or finer).
-pub fn analyze(target: &Target, dt_sample: f64) -> EnvelopeReport {
+/// `dt_sample` [s] (integration at 1 ms or finer). A target at rest has no envelope, and the
+/// work is bounded: at most [`MAX_SAMPLES`] samples and [`MAX_STEPS`] steps, else an error
+/// naming the field to change. Every number of the report is checked finite.
+pub fn analyze(target: &Target, dt_sample: f64) -> crate::Result<EnvelopeReport> {
+    use crate::error::num;
+    let bad = |field: &str, reason: String| crate::Error::InvalidParameter { field: field.into(), reason };
+    if !(dt_sample.is_finite() && dt_sample > 0.0 && dt_sample <= 1.0) {
+        return Err(bad("--dt", format!("must be in (0, 1] s, got {}", num(dt_sample))));
+    }
     let w0 = Vec3::new(target.v0[0], target.v0[1], target.v0[2]);
-    let wn = w0.norm().max(1e-12);
+    let wn = w0.norm();
+    if wn.is_nan() || wn <= 0.0 {
+        return Err(bad("target.omega_deg", "the target does not rotate: its motion envelope is a point".into()));
+    }
     let t_spin = std::f64::consts::TAU / wn;
     let dt = (dt_sample).min(1e-3);
+    let (n_samples, n_steps) = (1.5 * t_spin / dt_sample, 1.5 * t_spin / dt);
+    if dt_sample < 1e-3 && n_samples > MAX_SAMPLES {
+        return Err(bad(
+            "--dt",
+            format!(
+                "{} s over 1.5 spin periods ({} s) is {n_samples:.3e} samples, more than {MAX_SAMPLES:e}",
+                num(dt_sample),
+                num(1.5 * t_spin)
+            ),
+        ));
+    }
+    if n_steps > MAX_STEPS {
+        return Err(bad(
+            "target.omega_deg",
+            format!(
+                "|omega| = {} deg/s spins once in {} s: 1.5 spins at {} s steps is {n_steps:.3e} steps, more than \
+                 {MAX_STEPS:e}",
+                num(wn.to_degrees()),
+                num(t_spin),
+                num(dt)
+            ),
+        ));
+    }
+    if n_samples > MAX_SAMPLES {
+        return Err(bad(
+            "--dt",
+            format!("{} s over 1.5 spin periods is {n_samples:.3e} samples, more than {MAX_SAMPLES:e}", num(dt_sample)),
+        ));
+    }
     let samples = propagate(target, 1.5 * t_spin, dt, dt_sample);
     // contact face: the body axis nearest omega (in the body frame at t = 0)
     let k = (0..3).max_by(|&a, &b| w0[a].abs().total_cmp(&w0[b].abs())).unwrap_or(1);
@@ -188,11 +233,11 @@ pub fn analyze(target: &Target, dt_sample: f64) -> EnvelopeReport {
             jumps.push(((a * a + b * b).sqrt(), jump(&face_point(a, b))));
         }
     }
-    let num: f64 = jumps.iter().map(|(r, j)| r * j).sum();
+    let num_rj: f64 = jumps.iter().map(|(r, j)| r * j).sum();
     let den: f64 = jumps.iter().map(|(r, _)| r * r).sum();
     let jump_corners =
         [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].map(|(a, b)| jump(&face_point(a * hs[u], b * hs[w])));
-    EnvelopeReport {
+    let report = EnvelopeReport {
         omega0: w0,
         face_axis: (k, sign),
         spin_axis,
@@ -205,8 +250,27 @@ pub fn analyze(target: &Target, dt_sample: f64) -> EnvelopeReport {
         extents,
         jump_center: jump(&face_point(0.0, 0.0)),
         jump_corners,
-        jump_slope: num / den,
+        jump_slope: num_rj / den,
         jumps,
         samples,
+    };
+    // every computed number finite (the coning period is NaN when no coning was found)
+    let r = &report;
+    let mut values = vec![
+        ("cone half-angle", r.cone_half_angle),
+        ("max tilt", r.max_tilt),
+        ("nutation ratio", r.nutation_ratio_total),
+        ("jump at the face centre", r.jump_center),
+        ("jump slope", r.jump_slope),
+    ];
+    values.extend(r.extents.iter().flatten().map(|&x| ("envelope extents", x)));
+    values.extend(r.jump_corners.iter().map(|&x| ("corner jumps", x)));
+    values.extend(r.jumps.iter().map(|&(_, j)| ("face-point jumps", j)));
+    if let Some((what, x)) = values.into_iter().find(|(_, x)| !x.is_finite()) {
+        return Err(bad(
+            "target",
+            format!("the envelope's {what} is not finite ({}): the target's numbers are out of range", num(x)),
+        ));
     }
+    Ok(report)
 }

@@ -78,6 +78,27 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A scenario value is invalid; the message names the source (file, built-in scenario or
+    /// `--set`), the line where the value was given (if it was) and the field, once each.
+    #[error("{}{}{reason}", location(origin, *line), if field.is_empty() { String::new() } else { format!("{field}: ") })]
+    Scenario {
+        /// Where the scenario came from: a file path, `built-in scenario 'NAME'` or `--set KEY=VALUE`.
+        origin: String,
+        /// 1-based line of the value in `source`, if the value was written there.
+        line: Option<usize>,
+        /// The parameter, as a dotted path (e.g. `target.size[2]`).
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A file or folder could not be read or written, or writing there was refused.
+    #[error("{path}: {reason}")]
+    Io {
+        /// The path at fault.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A matrix that must be positive definite is not (singular mass matrix).
     #[error("{what} is not positive definite (pivot {index} = {pivot:e})")]
     NotPositiveDefinite {
@@ -88,6 +109,19 @@ pub enum Error {
         /// The pivot value.
         pivot: f64,
     },
+}
+
+fn location(source: &str, line: Option<usize>) -> String {
+    match (source.is_empty(), line) {
+        (true, _) => String::new(),
+        (false, Some(l)) => format!("{source}:{l}: "),
+        (false, None) => format!("{source}: "),
+    }
+}
+
+/// Shortest round-trip text of a number for messages (`1e308`, not 309 digits).
+pub fn num(x: f64) -> String {
+    format!("{x:?}")
 }
 
 /// Result alias for this crate.

@@ -12,9 +12,11 @@
 //! Conventions (frames, ordering, units) are in `docs/conventions.md`.
 
 pub mod error;
+pub mod files;
 pub mod math;
 pub mod model;
 pub mod configuration;
+pub mod states;
 pub mod dynamics;
 pub mod integrator;
 pub mod target;

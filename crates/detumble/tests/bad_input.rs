@@ -143,7 +143,7 @@ fn unsupported_or_unknown_joints() {
         "floating joint below the root",
         &two_links("floating", ""),
         Kind::Urdf,
-        &["joint 'j1'", "only allowed at the root"],
+        &["joint 'j1'", "only allowed as the one joint under a massless root link"],
     );
     urdf_fails(
         "damping",
@@ -237,10 +237,10 @@ fn non_physical_or_non_finite_numbers() {
         &["body 'a'"],
     );
     urdf_fails(
-        "overflowing mass moment",
+        "a mass beyond the accepted range (its moment would overflow)",
         &a(r#"<origin xyz="10 0 0"/><mass value="1e308"/><inertia ixx="1" iyy="1" izz="1"/>"#),
-        Kind::Inertia,
-        &["body 'a'", "non-finite"],
+        Kind::Urdf,
+        &["link 'a'", "out of range"],
     );
     urdf_fails("no mass", &a(r#"<inertia ixx="0.1" iyy="0.1" izz="0.1"/>"#), Kind::Urdf, &["link 'a'", "<mass>"]);
     urdf_fails("NaN mass", &a(r#"<mass value="NaN"/>"#), Kind::Urdf, &["link 'a'", "'value'", "not finite"]);

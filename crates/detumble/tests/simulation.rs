@@ -151,7 +151,7 @@ fn bad_scenarios_name_the_field() {
     }
     // the line of the offending key is reported for syntax and type errors
     let err = parse_scenario("name = \"t\"\n\nduration = \"ten\"\n", "test.toml", &[]).unwrap_err().to_string();
-    assert!(err.contains("line 3"), "{err}");
+    assert!(err.starts_with("test.toml:3: duration:"), "{err}");
     // overrides go through the same checks
     let err = parse_scenario(base, "test.toml", &["dt=0".into()]).unwrap_err().to_string();
     assert!(err.contains("dt"), "{err}");

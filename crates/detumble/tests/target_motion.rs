@@ -39,7 +39,7 @@ fn envelope_of_the_paper_cube() {
     let i = target.inertia().inertia_com();
     assert!((i - Mat3::identity() * (500.0 / 6.0)).amax() < 1e-12, "cube inertia {i}");
     assert!(target.inertia().com().norm() < 1e-15);
-    let r = analyze(&target, 0.01);
+    let r = analyze(&target, 0.01).expect("the paper's target has an envelope");
     println!(
         "cone {:.5} deg (range {:.3e} rad), tilt {:.4} deg, period {:.4} s, ratios {:.5} {:.5}",
         deg(r.cone_half_angle),

@@ -19,7 +19,7 @@
 //! with two parents, cycles, missing links and non-physical inertias.
 
 use super::{Body, BodySpec, Coupling, CouplingFn, Joint, Model, ModelBuilder};
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::math::{Mat3, SpatialInertia, Transform, Vec3};
 use std::fmt::Write as _;
 
@@ -30,6 +30,62 @@ pub enum RootJoint {
     Free,
     /// The root link is welded to the world.
     Fixed,
+}
+
+/// Largest magnitude accepted for a number of a URDF document (SI units).
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// Deepest element nesting accepted (a URDF nests 4 levels: robot, joint, origin).
+pub const MAX_DEPTH: usize = 64;
+
+/// Longest URDF document accepted [bytes].
+pub const MAX_TEXT_LEN: usize = 64 << 20;
+
+/// Deepest element nesting of an XML text, by a linear scan (so a pathological document
+/// cannot exhaust the XML parser's stack): comments, CDATA, declarations and processing
+/// instructions are skipped; quoted attribute values may hold `>`.
+fn xml_depth(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut i, mut depth, mut max) = (0usize, 0usize, 0usize);
+    let find = |from: usize, pat: &[u8]| b[from..].windows(pat.len()).position(|w| w == pat).map(|p| from + p);
+    while let Some(p) = b[i..].iter().position(|&c| c == b'<').map(|p| i + p) {
+        let rest = &b[p + 1..];
+        if rest.starts_with(b"!--") {
+            i = find(p + 4, b"-->").map_or(b.len(), |e| e + 3);
+        } else if rest.starts_with(b"![CDATA[") {
+            i = find(p + 9, b"]]>").map_or(b.len(), |e| e + 3);
+        } else if rest.starts_with(b"?") || rest.starts_with(b"!") {
+            i = find(p + 1, b">").map_or(b.len(), |e| e + 1);
+        } else if rest.starts_with(b"/") {
+            depth = depth.saturating_sub(1);
+            i = find(p + 1, b">").map_or(b.len(), |e| e + 1);
+        } else {
+            // a start tag: find its end outside quotes
+            let (mut j, mut quote) = (p + 1, 0u8);
+            while j < b.len() {
+                let c = b[j];
+                if quote != 0 {
+                    if c == quote {
+                        quote = 0;
+                    }
+                } else if c == b'"' || c == b'\'' {
+                    quote = c;
+                } else if c == b'>' {
+                    break;
+                }
+                j += 1;
+            }
+            if !(j > 0 && j < b.len() && b[j - 1] == b'/') {
+                depth += 1;
+                max = max.max(depth);
+            }
+            i = (j + 1).min(b.len());
+        }
+        if i >= b.len() {
+            break;
+        }
+    }
+    max
 }
 
 fn urdf_err(element: impl Into<String>, message: impl Into<String>) -> Error {
@@ -56,6 +112,12 @@ fn parse_floats<const N: usize>(text: &str, what: &str, element: &str) -> Result
         if !out[k].is_finite() {
             return Err(urdf_err(element, format!("attribute '{what}': '{s}' is not finite")));
         }
+        if out[k].abs() > MAX_MAGNITUDE {
+            return Err(urdf_err(
+                element,
+                format!("attribute '{what}': {} is out of range (at most {MAX_MAGNITUDE:e} in magnitude)", num(out[k])),
+            ));
+        }
     }
     Ok(out)
 }
@@ -69,6 +131,12 @@ fn attr_f64(node: roxmltree::Node, name: &str, default: Option<f64>, element: &s
                 .map_err(|_| urdf_err(element, format!("attribute '{name}': '{s}' is not a number")))?;
             if !x.is_finite() {
                 return Err(urdf_err(element, format!("attribute '{name}' is not finite")));
+            }
+            if x.abs() > MAX_MAGNITUDE {
+                return Err(urdf_err(
+                    element,
+                    format!("attribute '{name}': {} is out of range (at most {MAX_MAGNITUDE:e} in magnitude)", num(x)),
+                ));
             }
             Ok(x)
         }
@@ -122,9 +190,16 @@ fn parse_inertial(doc: &roxmltree::Document, link: roxmltree::Node, name: &str) 
     let mass_node = child(inertial, "mass").ok_or_else(|| urdf_err(&element, "<inertial> has no <mass>"))?;
     let mass = attr_f64(mass_node, "value", None, &element)?;
     let i = child(inertial, "inertia");
+    // the principal moments must be given; products of inertia default to 0
     let get = |a: &str| -> Result<f64> {
         match i {
-            Some(n) => attr_f64(n, a, Some(0.0), &element),
+            Some(n) => attr_f64(n, a, if matches!(a, "ixx" | "iyy" | "izz") { None } else { Some(0.0) }, &element)
+                .map_err(|e| match e {
+                    Error::Urdf { element, message } => {
+                        Error::Urdf { element, message: format!("<inertia>: {message}") }
+                    }
+                    other => other,
+                }),
             None => Ok(0.0),
         }
     };
@@ -139,6 +214,16 @@ fn parse_inertial(doc: &roxmltree::Document, link: roxmltree::Node, name: &str) 
 
 /// Parses a URDF document into a [`Model`]; the root link connects to the world by `root`.
 pub fn parse_urdf(text: &str, root_kind: RootJoint) -> Result<Model> {
+    if text.len() > MAX_TEXT_LEN {
+        return Err(urdf_err("document", format!("{} bytes; at most {MAX_TEXT_LEN} are read", text.len())));
+    }
+    let depth = xml_depth(text);
+    if depth > MAX_DEPTH {
+        return Err(urdf_err(
+            "document",
+            format!("elements nested {depth} deep; at most {MAX_DEPTH} levels are read (URDF uses 4)"),
+        ));
+    }
     let doc = roxmltree::Document::parse(text).map_err(|e| urdf_err("document", format!("malformed XML: {e}")))?;
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
@@ -300,19 +385,50 @@ pub fn parse_urdf(text: &str, root_kind: RootJoint) -> Result<Model> {
         RootJoint::Free => Joint::Free,
         RootJoint::Fixed => Joint::Fixed,
     };
-    specs.push(BodySpec {
-        name: links[root].0.clone(),
-        joint_name: "root_joint".into(),
-        parent: None,
-        joint: root_joint,
-        placement: Transform::IDENTITY,
-        inertia: links[root].1,
-    });
-    for j in &joints {
+    // the ROS free-base pattern: a massless root link (the world frame) whose one child joint
+    // is `floating`; that joint becomes the model's root joint (its origin the reference pose)
+    let world_floating = {
+        let children: Vec<usize> = (0..joints.len()).filter(|&j| joints[j].parent == root).collect();
+        match children.as_slice() {
+            [j] if joints[*j].joint == Joint::Free && links[root].1.mass == 0.0 => Some(*j),
+            _ => None,
+        }
+    };
+    if let Some(jf) = world_floating {
+        let j = &joints[jf];
+        if let RootJoint::Fixed = root_kind {
+            return Err(urdf_err(
+                format!("joint '{}'", j.name),
+                "the document declares a floating base under the massless root link; it cannot be fixed (use --base free)",
+            ));
+        }
+        specs.push(BodySpec {
+            name: links[j.child].0.clone(),
+            joint_name: j.name.clone(),
+            parent: None,
+            joint: Joint::Free,
+            placement: j.placement,
+            inertia: links[j.child].1,
+        });
+    } else {
+        specs.push(BodySpec {
+            name: links[root].0.clone(),
+            joint_name: "root_joint".into(),
+            parent: None,
+            joint: root_joint,
+            placement: Transform::IDENTITY,
+            inertia: links[root].1,
+        });
+    }
+    for (k, j) in joints.iter().enumerate() {
+        if Some(k) == world_floating {
+            continue;
+        }
         if let Joint::Free = j.joint {
             return Err(urdf_err(
                 format!("joint '{}'", j.name),
-                "a 'floating' joint is only allowed at the root (use the root-joint option)",
+                "a 'floating' joint is only allowed as the one joint under a massless root link (the ROS \
+                 'world' pattern), or use the root-joint option",
             ));
         }
         specs.push(BodySpec {

@@ -220,7 +220,9 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         let c = col(r, &qname(k));
         in_win.windows(2).map(|w| (c[w[1]] - c[w[0]]).abs()).sum()
     });
-    let w_end = [col(r, "omega_x")[n - 1], wy[n - 1], col(r, "omega_z")[n - 1]];
+    // the last record (NaN when the run recorded nothing, e.g. it failed on its first step)
+    let last = |c: &[f64]| c.last().copied().unwrap_or(f64::NAN);
+    let w_end = [last(col(r, "omega_x")), last(wy), last(col(r, "omega_z"))];
     Summary {
         duration: tend,
         first_contact,
@@ -249,7 +251,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         final_omega_vec: w_end,
         final_nutation: (w_end[0] * w_end[0] + w_end[2] * w_end[2]).sqrt(),
         omega_y_initial: wy.first().copied().unwrap_or(f64::NAN),
-        omega_y_final: wy[n - 1],
+        omega_y_final: last(wy),
         window,
     }
 }

@@ -7,6 +7,7 @@
 //! = kinematics -> contact -> base hold -> dynamics -> rates.
 
 pub mod scenario;
+pub mod parse;
 pub mod record;
 pub mod metrics;
 pub mod claims;

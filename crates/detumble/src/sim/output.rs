@@ -5,57 +5,12 @@
 use super::metrics::{summarize, Summary};
 use super::record::Recorder;
 use super::{Scenario, SimError, Simulation, StopReason};
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::files::{write_file, OutDir};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// Parses a scenario from TOML text, applying `key = value` overrides (dotted keys, TOML
-/// values) first. Errors name the source, line and field.
-pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<Scenario> {
-    // parse the file on its own first, so its errors point at its own lines, then apply the
-    // overrides to the fully resolved scenario (every default filled in, so that one field of a
-    // tagged table such as `contact.friction.mu` can be set alone)
-    let base: Scenario =
-        toml::from_str(text).map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
-    if overrides.is_empty() {
-        base.validate()?;
-        return Ok(base);
-    }
-    let mut table: toml::Table = toml::Table::try_from(&base)
-        .map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
-    for o in overrides {
-        let (key, value) = o.split_once('=').ok_or_else(|| Error::InvalidParameter {
-            field: format!("--set {o}"),
-            reason: "expected key=value".into(),
-        })?;
-        let (key, value) = (key.trim(), value.trim());
-        let parsed: toml::Table = toml::from_str(&format!("v = {value}"))
-            .or_else(|_| toml::from_str(&format!("v = \"{value}\"")))
-            .map_err(|e| Error::InvalidParameter { field: format!("--set {key}"), reason: e.to_string() })?;
-        let v = parsed.get("v").cloned().unwrap_or(toml::Value::Boolean(false));
-        let mut node = &mut table;
-        let parts: Vec<&str> = key.split('.').collect();
-        for p in &parts[..parts.len() - 1] {
-            node = node
-                .entry(p.to_string())
-                .or_insert_with(|| toml::Value::Table(Default::default()))
-                .as_table_mut()
-                .ok_or_else(|| Error::InvalidParameter {
-                field: format!("--set {key}"),
-                reason: format!("'{p}' is not a table"),
-            })?;
-        }
-        node.insert(parts[parts.len() - 1].to_string(), v);
-    }
-    let resolved =
-        toml::to_string(&table).map_err(|e| Error::InvalidParameter { field: source.into(), reason: e.to_string() })?;
-    let sc: Scenario = toml::from_str(&resolved).map_err(|e| Error::InvalidParameter {
-        field: source.into(),
-        reason: format!("(after --set overrides) {e}"),
-    })?;
-    sc.validate()?;
-    Ok(sc)
-}
+pub use super::parse::parse_scenario;
 
 /// How a run ended.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -79,6 +34,7 @@ pub struct RunReport {
 #[derive(Serialize)]
 struct Manifest<'a> {
     name: &'a str,
+    generator: &'a str,
     detumble_version: &'a str,
     git: String,
     scenario_toml: String,
@@ -103,52 +59,48 @@ pub fn run_to_folder(
     window: [f64; 2],
     mut progress: impl FnMut(f64, f64),
 ) -> Result<(RunReport, Recorder)> {
-    let io = |e: std::io::Error, what: &Path| Error::InvalidParameter {
-        field: what.display().to_string(),
-        reason: e.to_string(),
-    };
+    let io = |e: std::io::Error, what: &Path| crate::files::io_error(what, e);
     let name = scenario.name.clone();
-    let partial = out.join(format!("{name}.partial"));
-    let final_dir = out.join(&name);
-    std::fs::create_dir_all(&partial).map_err(|e| io(e, &partial))?;
+    let out = OutDir::create(out)?;
+    // refuse a destination that is not detumble's before any work is done
+    out.check_run_destination(&name)?;
     let scenario_toml = toml::to_string(&scenario).unwrap_or_default();
     let duration = scenario.duration;
     let mut sim = Simulation::new(scenario)?;
-    let mut rec = Recorder::new(&sim).with_csv(&partial.join("timeseries.csv")).map_err(|e| io(e, &partial))?;
+    let folder = out.start_run(&name)?;
+    let partial = folder.path().to_path_buf();
+    let csv_path = partial.join("timeseries.csv");
+    let mut rec = Recorder::new(&sim).with_csv(&csv_path).map_err(|e| io(e, &csv_path))?;
     let t0 = std::time::Instant::now();
     let result = sim.run(&mut rec, |t| progress(t, duration));
     let wall = t0.elapsed().as_secs_f64();
-    rec.flush().map_err(|e| io(e, &partial))?;
+    rec.flush().map_err(|e| io(e, &csv_path))?;
     let (status, error) = match &result {
         Ok(StopReason::Duration) => ("duration", None),
         Ok(StopReason::Detumbled) => ("detumbled", None),
         Err(e) => ("diverged", Some(e.to_string())),
     };
     let summary = summarize(&rec, window);
-    let report = RunReport {
+    let mut report = RunReport {
         name: name.clone(),
         status: status.into(),
         error,
         wall_time: wall,
         simulated_time: sim.t,
         summary,
-        folder: final_dir.clone(),
+        folder: folder.final_path().to_path_buf(),
     };
-    let write =
-        |file: &str, text: String| std::fs::write(partial.join(file), text).map_err(|e| io(e, &partial.join(file)));
-    write("summary.json", serde_json::to_string_pretty(&report).unwrap_or_default())?;
+    write_file(&partial, "summary.json", serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;
     let manifest = Manifest {
         name: &name,
+        generator: "detumble",
         detumble_version: env!("CARGO_PKG_VERSION"),
         git: git_hash(),
         scenario_toml,
         files: ["timeseries.csv", "summary.json", "manifest.json"],
     };
-    write("manifest.json", serde_json::to_string_pretty(&manifest).unwrap_or_default())?;
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| io(e, &final_dir))?;
-    }
-    std::fs::rename(&partial, &final_dir).map_err(|e| io(e, &final_dir))?;
+    write_file(&partial, "manifest.json", serde_json::to_string_pretty(&manifest).unwrap_or_default().as_bytes())?;
+    report.folder = folder.finish()?;
     Ok((report, rec))
 }
 

@@ -5,7 +5,7 @@ use crate::contact::ContactParams;
 use crate::control::impedance::ImpedanceParams;
 use crate::control::reference::Following;
 use crate::control::{BoundaryFn, Funnel, PpasmcGains, SmcGains};
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::robot::RobotParams;
 use crate::target::TargetParams;
 use serde::{Deserialize, Serialize};
@@ -231,6 +231,15 @@ impl Default for Scenario {
     }
 }
 
+/// Most records a run keeps in memory (one row of every channel per `record_dt`).
+pub const MAX_RECORDS: f64 = 1e6;
+
+/// Smallest plant step accepted [s].
+pub const MIN_DT: f64 = 1e-7;
+
+/// Most plant steps a run may take.
+pub const MAX_STEPS: f64 = 1e10;
+
 fn bad(field: &str, reason: impl Into<String>) -> Error {
     Error::InvalidParameter { field: field.into(), reason: reason.into() }
 }
@@ -291,6 +300,45 @@ impl Scenario {
         }
         self.contact.validate()?;
         self.impedance.validate("impedance")?;
+        // every table is checked, used by this run or not, so that a file never carries a bad
+        // value silently (e.g. SMC gains in a PPASMC run)
+        let c = &self.control;
+        c.smc_arm.validate("control.smc_arm")?;
+        c.smc_claw.validate("control.smc_claw")?;
+        c.ppasmc_arm.validate("control.ppasmc_arm")?;
+        c.ppasmc_claw.validate("control.ppasmc_claw")?;
+        for (name, b) in [("control.boundary_arm", &c.boundary_arm), ("control.boundary_claw", &c.boundary_claw)] {
+            b.validate().map_err(|(f, r)| bad(&format!("{name}.{f}"), r))?;
+        }
+        c.funnel.validate().map_err(|(f, r)| bad(&format!("control.funnel.{f}"), r))?;
+        crate::files::check_run_name("name", &self.name)?;
+        if self.description.chars().count() > 1000 {
+            return Err(bad("description", "must be at most 1000 characters"));
+        }
+        // sizes of what a run allocates and steps through, from validated inputs
+        let records = self.duration / self.record_dt;
+        if records > MAX_RECORDS {
+            return Err(bad(
+                "record_dt",
+                format!(
+                    "{} s over duration = {} s gives {records:.3e} records; at most {MAX_RECORDS:e} are kept in \
+                     memory: raise record_dt or shorten the run",
+                    num(self.record_dt),
+                    num(self.duration)
+                ),
+            ));
+        }
+        if self.dt < MIN_DT {
+            return Err(bad("dt", format!("must be at least {MIN_DT:e} s, got {} s", num(self.dt))));
+        }
+        if self.duration / self.dt > MAX_STEPS {
+            return Err(bad(
+                "duration",
+                format!("{} s at dt = {} s is more than {MAX_STEPS:e} steps", num(self.duration), num(self.dt)),
+            ));
+        }
+        self.target.build()?;
+        self.robot.build()?;
         Ok(())
     }
 }
