@@ -5,7 +5,7 @@ use crate::plot::{save, Chart, Series, Style};
 use anyhow::{Context, Result};
 use clap::Args;
 use detumble::sim::builtin::{find, BUILTIN};
-use detumble::sim::output::{parse_scenario, run_to_folder, RunReport};
+use detumble::sim::output::{parse_scenario, run_to_folder_with, RunOptions, RunReport};
 use detumble::sim::record::Recorder;
 use detumble::sim::Scenario;
 use std::fmt::Write as _;
@@ -27,6 +27,10 @@ pub struct RunArgs {
     /// Do not draw figures.
     #[arg(long)]
     no_plots: bool,
+    /// Also write OUT/NAME/report.html: a 3-D replay, the figures and the metrics in one
+    /// self-contained page (docs/report.md).
+    #[arg(long)]
+    report: bool,
 }
 
 /// Loads a scenario by built-in name or file path, with overrides.
@@ -89,9 +93,14 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
     let scenario = load_scenario(spec, &args.set)?;
     let stop_rule = scenario.stop_omega_deg.is_some();
     let name = scenario.name.clone();
-    let (report, rec) = run_to_folder(scenario, &args.out, [400.0, 500.0], progress_bar(&name, false))?;
+    let options = RunOptions { replay_rate: args.report.then_some(detumble::report::REPLAY_RATE) };
+    let (report, rec) = run_to_folder_with(scenario, &args.out, [400.0, 500.0], &options, progress_bar(&name, false))?;
     if !args.no_plots {
         run_figures(&rec, &report.folder)?;
+    }
+    if args.report {
+        let path = detumble::report::write_run_report(&rec, &report).context("writing report.html")?;
+        eprintln!("wrote {}", path.display());
     }
     let mut s = String::new();
     print_summary(&mut s, &report);
@@ -495,6 +504,9 @@ pub struct PaperArgs {
     /// Do not draw figures.
     #[arg(long)]
     no_plots: bool,
+    /// Do not write report.html (the 3-D replay of the four runs, Table 5, claims, figures).
+    #[arg(long)]
+    no_report: bool,
 }
 
 struct Row {
@@ -603,12 +615,13 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
             .map(|pair| {
                 let jobs: Vec<(usize, Scenario)> = pair.iter().map(|&k| (k, scenarios[k].clone())).collect();
                 let out = args.out.clone();
+                let options = RunOptions { replay_rate: (!args.no_report).then_some(detumble::report::REPLAY_RATE) };
                 scope.spawn(move || {
                     jobs.into_iter()
                         .map(|(k, sc)| {
                             let name = sc.name.clone();
                             eprintln!("running {name} ({} s simulated)", sc.duration);
-                            let r = run_to_folder(sc, &out, [400.0, 500.0], progress_bar(&name, true))
+                            let r = run_to_folder_with(sc, &out, [400.0, 500.0], &options, progress_bar(&name, true))
                                 .map_err(anyhow::Error::from);
                             if let Ok((rep, _)) = &r {
                                 eprintln!("{name:<18} done: {} ({:.1} s wall)", rep.status, rep.wall_time);
@@ -707,6 +720,24 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
     }
     std::fs::write(args.out.join("table5.csv"), csv)?;
     std::fs::write(args.out.join("claims.csv"), detumble::sim::claims::claims_csv(&claims))?;
+    if !args.no_report {
+        let table = detumble::report::Table {
+            title: "Table 5 (Simulation 2, 900 s): the paper against detumble".into(),
+            header: ["quantity", "paper PPASMC", "detumble PPASMC", "paper SMC", "detumble SMC"]
+                .map(String::from)
+                .to_vec(),
+            rows: rows
+                .iter()
+                .map(|r| {
+                    vec![r.name.to_string(), r.paper[0].into(), r.ours[0].clone(), r.paper[1].into(), r.ours[1].clone()]
+                })
+                .collect(),
+            note: "Departures and their reasons: docs/reproduction.md.".into(),
+        };
+        let path = detumble::report::write_paper_report(&args.out, &reports, &recs, table, &claims)
+            .context("writing report.html")?;
+        eprintln!("wrote {}", path.display());
+    }
     write_stdout(&md)?;
     eprintln!("wrote {}/table5.md, table5.csv, claims.csv and one folder per run", args.out.display());
     let diverged = reports.iter().any(|r| r.error.is_some());

@@ -23,6 +23,7 @@ pub mod contact;
 pub mod control;
 pub mod sim;
 pub mod envelope;
+pub mod report;
 
 pub use error::{Error, Result};
 pub use model::{Model, ModelBuilder};

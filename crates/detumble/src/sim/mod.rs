@@ -12,6 +12,7 @@ pub mod metrics;
 pub mod claims;
 pub mod builtin;
 pub mod output;
+pub mod replay;
 
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 

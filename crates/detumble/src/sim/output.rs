@@ -101,6 +101,24 @@ pub fn run_to_folder(
     scenario: Scenario,
     out: &Path,
     window: [f64; 2],
+    progress: impl FnMut(f64, f64),
+) -> Result<(RunReport, Recorder)> {
+    run_to_folder_with(scenario, out, window, &RunOptions::default(), progress)
+}
+
+/// What [`run_to_folder_with`] records besides the time series.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Also record the poses of the report's 3-D replay at this rate [Hz] (`Recorder::replay`).
+    pub replay_rate: Option<f64>,
+}
+
+/// [`run_to_folder`] with options.
+pub fn run_to_folder_with(
+    scenario: Scenario,
+    out: &Path,
+    window: [f64; 2],
+    options: &RunOptions,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<(RunReport, Recorder)> {
     let io = |e: std::io::Error, what: &Path| Error::InvalidParameter {
@@ -115,6 +133,9 @@ pub fn run_to_folder(
     let duration = scenario.duration;
     let mut sim = Simulation::new(scenario)?;
     let mut rec = Recorder::new(&sim).with_csv(&partial.join("timeseries.csv")).map_err(|e| io(e, &partial))?;
+    if let Some(rate) = options.replay_rate {
+        rec = rec.with_replay(&sim, rate);
+    }
     let t0 = std::time::Instant::now();
     let result = sim.run(&mut rec, |t| progress(t, duration));
     let wall = t0.elapsed().as_secs_f64();

@@ -14,6 +14,8 @@ pub struct Recorder {
     row: Vec<f64>,
     line: String,
     csv: Option<std::io::BufWriter<std::fs::File>>,
+    /// Poses for the report's 3-D replay, when built [`Recorder::with_replay`].
+    pub replay: Option<super::replay::Replay>,
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -72,7 +74,14 @@ impl Recorder {
             row: Vec::with_capacity(n),
             line: String::with_capacity(24 * n),
             csv: None,
+            replay: None,
         }
+    }
+
+    /// Also records the poses of the report's 3-D replay at `rate` [Hz] (preallocated).
+    pub fn with_replay(mut self, sim: &Simulation, rate: f64) -> Self {
+        self.replay = Some(super::replay::Replay::new(sim, rate));
+        self
     }
 
     /// Also streams rows to a CSV file at `path` (header first).
@@ -146,6 +155,9 @@ impl Recorder {
         }
         for (col, x) in self.columns.iter_mut().zip(r.iter()) {
             col.push(*x);
+        }
+        if let Some(replay) = &mut self.replay {
+            replay.push(sim);
         }
         if let Some(w) = &mut self.csv {
             let line = &mut self.line;
