@@ -1,6 +1,6 @@
 //! The simulation's hot loop allocates nothing after set-up: a counting global allocator around
 //! `Simulation::step` (both controllers, contact active, all three following modes) and
-//! `Recorder::push` (columns preallocated for the run). One test per binary: the counter is
+//! `Recorder::push` (columns and the report's replay frames preallocated for the run). One test per binary: the counter is
 //! global.
 
 use detumble::control::reference::Following;
@@ -43,7 +43,8 @@ fn stepping_and_recording_allocate_nothing() {
         sc.duration = 10.0;
         sc.effector.schedule = [0.0, 2.0];
         let mut sim = Simulation::new(sc).unwrap();
-        let mut rec = Recorder::new(&sim);
+        // with the report's replay poses too (preallocated for the run like the columns)
+        let mut rec = Recorder::new(&sim).with_replay(&sim, 20.0);
         // warm up to contact
         for _ in 0..6000 {
             sim.step().unwrap();
@@ -59,5 +60,6 @@ fn stepping_and_recording_allocate_nothing() {
         }
         let n = ALLOCS.load(Ordering::SeqCst) - before;
         assert_eq!(n, 0, "{kind:?}/{following:?}: {n} allocations in 500 steps");
+        assert!(rec.replay.as_ref().is_some_and(|r| r.len() >= 2), "replay frames were recorded");
     }
 }

@@ -478,7 +478,12 @@ impl Page<'_> {
 }
 
 fn run_subtitle(r: &RunReport) -> String {
-    format!("{}: {} after {:.1} s simulated ({:.1} s wall).", r.name, r.status, r.simulated_time, r.wall_time)
+    let status = match r.status.as_str() {
+        "duration" => "ran its full duration",
+        "detumbled" => "detumbled (stop rule met)",
+        s => s,
+    };
+    format!("{}: {status}, {:.1} s simulated in {:.1} s wall.", r.name, r.simulated_time, r.wall_time)
         + &r.error.as_ref().map(|e| format!(" Error: {e}")).unwrap_or_default()
 }
 

@@ -5,7 +5,7 @@
 
 use super::Simulation;
 use crate::math::Transform;
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 use serde::Serialize;
 
 /// Floats per recorded pose: position `[x y z]` [m] and quaternion `[qx qy qz qw]`, world.
@@ -117,12 +117,22 @@ pub struct Replay {
     /// The frames, `layout.frame_len` floats each.
     pub data: Vec<f32>,
     body_index: Vec<usize>,
-    hand_fingers: Vec<[usize; 3]>,
+    hands: Vec<HandBodies>,
     hand_coord: Vec<usize>,
     /// frames stored
     frames: usize,
     /// index (in periods) of the next frame due
     due: usize,
+}
+
+/// Robot bodies of one hand: the palm, each finger as (index into `placements`, body), the
+/// fingers' joint placement rotations on the palm and their hinge axes.
+#[derive(Clone, Debug)]
+struct HandBodies {
+    palm: usize,
+    fingers: [(usize, usize); 3],
+    placements: [Mat3; 3],
+    axes: [Vec3; 3],
 }
 
 fn quat_xyzw(t: &Transform) -> [f64; 4] {
@@ -150,7 +160,7 @@ impl Replay {
         let mut scene_bodies = vec![SceneBody { name: bodies[0].name.clone(), kind: "base", segments: children(0) }];
         let mut body_index = vec![0];
         let mut hands = Vec::new();
-        let mut hand_fingers = Vec::new();
+        let mut hand_bodies = Vec::new();
         let mut hand_coord = Vec::new();
         let eff = &sim.robot.effector;
         for arm in &sim.robot.arms {
@@ -188,7 +198,16 @@ impl Replay {
                 finger_length: eff.finger_length,
                 tip_radius: eff.tip_radius,
             });
-            hand_fingers.push(arm.fingers.map(|f| model.q_index(f)));
+            let axis_of = |f: usize| match bodies[f].joint {
+                crate::model::Joint::Revolute { axis } => axis,
+                _ => Vec3::z(),
+            };
+            hand_bodies.push(HandBodies {
+                palm: arm.palm,
+                fingers: [(0, arm.fingers[0]), (1, arm.fingers[1]), (2, arm.fingers[2])],
+                placements: arm.fingers.map(|f| bodies[f].placement.rot),
+                axes: arm.fingers.map(axis_of),
+            });
             hand_coord.push(arm.coords[7]);
         }
         let h = sim.target.half_size;
@@ -219,7 +238,7 @@ impl Replay {
             data: Vec::with_capacity(frames * layout.frame_len),
             layout,
             body_index,
-            hand_fingers,
+            hands: hand_bodies,
             hand_coord,
             frames: 0,
             due: 0,
@@ -268,9 +287,17 @@ impl Replay {
         for &b in &self.body_index {
             pose(d, &rd.world_from_body[b]);
         }
-        for (fingers, &coord) in self.hand_fingers.iter().zip(&self.hand_coord) {
+        for (hand, &coord) in self.hands.iter().zip(&self.hand_coord) {
             d.push(sim.q[coord] as f32);
-            d.extend(fingers.iter().map(|&qi| rd.q_tree[qi] as f32));
+            // the hinge angle from the fingers' world poses: (palm * placement)^T * finger is
+            // the rotation by theta about the hinge axis a, sin theta = a . vee(R - R^T) / 2
+            let palm = &rd.world_from_body[hand.palm];
+            for (f, axis) in hand.fingers.iter().zip(&hand.axes) {
+                let r = (palm.rot * hand.placements[f.0]).transpose() * rd.world_from_body[f.1].rot;
+                let vee = Vec3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+                let theta = (0.5 * axis.dot(&vee)).atan2(0.5 * (r.trace() - 1.0));
+                d.push(theta as f32);
+            }
         }
         for c in &sim.records {
             let f = -c.force_on_tip();
