@@ -107,7 +107,9 @@ function makeFigure(parent, fig, opts) {
     ctx.lineWidth = 1;
     const sx = niceStep(view[1] - view[0], 7);
     ctx.textAlign = 'center';
-    for (let v = Math.ceil(view[0] / sx) * sx; v <= view[1] + 1e-9 * sx; v += sx) {
+    // ticks as integer multiples of the step (no accumulated rounding: 0 prints as 0)
+    for (let k = Math.ceil(view[0] / sx); k * sx <= view[1] + 1e-9 * sx; k++) {
+      const v = k * sx;
       ctx.beginPath();
       ctx.moveTo(X(v), pad.t);
       ctx.lineTo(X(v), pad.t + ph);
@@ -116,7 +118,8 @@ function makeFigure(parent, fig, opts) {
     }
     const sy = niceStep(y1 - y0, 5);
     ctx.textAlign = 'right';
-    for (let v = Math.ceil(y0 / sy) * sy; v <= y1 + 1e-9 * sy; v += sy) {
+    for (let k = Math.ceil(y0 / sy); k * sy <= y1 + 1e-9 * sy; k++) {
+      const v = k * sy;
       ctx.beginPath();
       ctx.moveTo(pad.l, Y(v));
       ctx.lineTo(pad.l + pw, Y(v));
@@ -197,11 +200,13 @@ function makeFigure(parent, fig, opts) {
     const px = localX(e);
     if (drag) drag.x1 = px;
     hover = toX(px);
-    const lines = [`${fig.x_label.split(' [')[0]} = ${fmt(hover)}`];
+    // the nearest sample of each series (the first one's abscissa heads the list)
+    const lines = [];
     for (const s of fig.series) {
       if (!s.x.length) continue;
       let i = lowerIndex(s.x, hover);
       if (i + 1 < s.x.length && Math.abs(s.x[i + 1] - hover) < Math.abs(s.x[i] - hover)) i += 1;
+      if (!lines.length) lines.push(`${fig.x_label.split(' [')[0]} = ${Number(s.x[i].toPrecision(7))}`);
       lines.push(`${s.label}: ${fmt(s.y[i])}`);
     }
     tip.textContent = lines.join('\n');

@@ -6,11 +6,13 @@
 //     attitudes differ by the recorded rotation (the other time's attitude misses by far);
 //   * the scrubber (mouse and keyboard) and #t= move the HUD time;
 //   * the figures are present, drawn, show values on hover that match timeseries.csv, and a
-//     click on a figure moves the replay there.
+//     click on a figure moves the replay there;
+//   * the paper's page (detumble paper, 10 s runs) replays its four runs, opens #run=NAME&t=
+//     and shows Table 5, the claims and the comparison figures.
 // Screenshots go to the output folder (CI artefacts).
 //
 // usage: node tools/report/test/browser_test.mjs --detumble target/debug/detumble --out DIR
-//        [--report FILE.html --csv timeseries.csv]  (test an existing report instead)
+//        [--report FILE.html --csv timeseries.csv [--paper PAPER.html]]  (existing reports)
 //        [--chromium /usr/bin/chromium]
 
 import { chromium } from 'playwright-core';
@@ -49,6 +51,23 @@ if (!reportPath) {
   );
   reportPath = join(runDir, 'sim2_ppasmc', 'report.html');
   csvPath = join(runDir, 'sim2_ppasmc', 'timeseries.csv');
+}
+// the paper's page: four runs (10 s each here), Table 5, the claims; exit code 1 (claims not
+// met in 10 s) is expected
+let paperPath = args.paper;
+if (!paperPath && !args.report) {
+  const bin = resolve(args.detumble || 'target/debug/detumble');
+  const paperDir = join(out, 'paper');
+  try {
+    execFileSync(
+      bin,
+      ['paper', '--set', 'duration=10', '--set', 'effector.schedule=[0.0, 2.0]', '--no-plots', '--out', paperDir],
+      { stdio: ['ignore', 'ignore', 'inherit'] },
+    );
+  } catch (e) {
+    if (e.status !== 1) throw e;
+  }
+  paperPath = join(paperDir, 'report.html');
 }
 const html = readFileSync(reportPath, 'utf8');
 console.log(`report: ${reportPath} (${(statSync(reportPath).size / 1e6).toFixed(2)} MB)`);
@@ -99,6 +118,7 @@ page.on('console', (m) => {
 page.on('pageerror', (e) => consoleErrors.push(String(e)));
 context.on('request', (r) => requests.push(r.url()));
 const fileUrl = pathToFileURL(resolve(reportPath)).href;
+const allowed = new Set([fileUrl]);
 
 async function load(hash = '') {
   await page.goto(fileUrl + hash, { waitUntil: 'load' });
@@ -344,6 +364,37 @@ try {
   await settle();
   await page.screenshot({ path: join(out, 'report.png') });
   await page.locator('#viewer').screenshot({ path: join(out, 'viewer.png') });
+
+  // ---- the paper's page
+  if (paperPath) {
+    const paperUrl = pathToFileURL(resolve(paperPath)).href;
+    allowed.add(paperUrl);
+    const pmeta = JSON.parse(
+      readFileSync(paperPath, 'utf8')
+        .match(/<script type="application\/json" id="detumble-meta">([\s\S]*?)<\/script>/)[1]
+        .replace(/<\\\//g, '</'),
+    );
+    const names = pmeta.runs.map((r) => r.name);
+    await page.goto(`${paperUrl}#run=${names[1]}&t=5`, { waitUntil: 'load' });
+    await page.waitForFunction(() => window.detumble && window.detumble.ready, null, { timeout: 60000 });
+    check(names.length === 4, `paper page: four runs to replay (${names.join(', ')})`);
+    const options = await page.locator('#run option').allTextContents();
+    check(options.join() === names.join(), 'paper page: the run selector lists them');
+    check(
+      (await page.locator('#hud-run').textContent()) === names[1] && Math.abs((await hudTime()) - 5) < 0.006,
+      `paper page: #run=${names[1]}&t=5 opens that run at t = 5 s`,
+    );
+    await page.selectOption('#run', '2');
+    await settle();
+    check((await page.locator('#hud-run').textContent()) === names[2], `paper page: selecting ${names[2]} replays it`);
+    const headings = await page.locator('section.table h2').allTextContents();
+    check(headings.some((h) => h.startsWith('Table 5')) && headings.some((h) => h.includes('claims')), `paper page: tables ${headings.join(' | ')}`);
+    const rows = await page.locator('section.table tbody tr').count();
+    check(rows > 20, `paper page: ${rows} table rows`);
+    const nf = await page.locator('#figure-list .figure canvas').count();
+    check(nf === pmeta.figures.length && nf >= 12, `paper page: ${nf} figures (Figs. 15-22 counterparts)`);
+    await page.screenshot({ path: join(out, 'paper.png'), fullPage: false });
+  }
 } catch (e) {
   check(false, `exception: ${e.stack || e}`);
 } finally {
@@ -352,7 +403,7 @@ try {
 }
 
 check(consoleErrors.length === 0, `no console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
-const others = requests.filter((u) => u.split('#')[0] !== fileUrl);
+const others = requests.filter((u) => !allowed.has(u.split('#')[0]));
 check(
   requests.length > 0 && others.length === 0,
   `no request but the file itself (${requests.length} requests${others.length ? '; others: ' + others.join(', ') : ''})`,
