@@ -133,8 +133,11 @@ function buildWorld(run) {
     target.add(p);
   }
   const hmax = Math.max(hx, hy, hz);
-  const axes = new THREE.AxesHelper(2.2 * hmax);
-  target.add(axes);
+  // body axes x, y, z as red, green, blue rods from the centre, 2.2 half extents long
+  [[1, 0, 0, 0xff3030], [0, 1, 0, 0x30d030], [0, 0, 1, 0x3070ff]].forEach(([x, y, z, color]) => {
+    const end = new THREE.Vector3(x, y, z).multiplyScalar(2.2 * hmax);
+    target.add(strut(new THREE.Vector3(), end, 0.012 * hmax + 0.004, new THREE.MeshBasicMaterial({ color })));
+  });
   for (const n of t.contact_faces) {
     const nv = new THREE.Vector3(...n);
     const e = 1.004;
