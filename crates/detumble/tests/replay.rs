@@ -23,8 +23,7 @@ struct Run {
 fn run() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
-        let mut sc = Scenario::default();
-        sc.duration = 4.0;
+        let mut sc = Scenario { duration: 4.0, ..Default::default() };
         sc.effector.schedule = [0.0, 2.0];
         let mut sim = Simulation::new(sc).unwrap();
         let mut rec = Recorder::new(&sim).with_replay(&sim, RATE);
