@@ -487,30 +487,62 @@ fn run_subtitle(r: &RunReport) -> String {
         + &r.error.as_ref().map(|e| format!(" Error: {e}")).unwrap_or_default()
 }
 
-/// Writes `report.html` of one run into its folder (`report.folder`); the recorder must carry a
-/// replay ([`Recorder::with_replay`], `RunOptions::replay_rate`). Returns the file's path.
-pub fn write_run_report(rec: &Recorder, report: &RunReport) -> std::io::Result<std::path::PathBuf> {
-    let replay = rec
-        .replay
-        .as_ref()
-        .ok_or_else(|| std::io::Error::other("the run recorded no replay (RunOptions::replay_rate)"))?;
-    let page = Page {
+/// The page of one run: its replay, summary metrics and figures; `None` when the recorder
+/// carries no replay ([`Recorder::with_replay`], `RunOptions::replay_rate`).
+pub fn run_page<'a>(rec: &'a Recorder, report: &RunReport) -> Option<Page<'a>> {
+    let replay = rec.replay.as_ref()?;
+    Some(Page {
         title: format!("detumble run {}", report.name),
         subtitle: run_subtitle(report),
         replays: vec![(report.name.clone(), replay)],
         tables: vec![summary_table("Summary metrics", &[(&report.name, &report.summary)])],
         figures: run_figures(rec),
         max_replay_bytes: MAX_REPLAY_BYTES,
-    };
+    })
+}
+
+/// Writes [`run_page`] to `report.html` in the run's folder (`report.folder`) and returns the
+/// file's path.
+pub fn write_run_report(rec: &Recorder, report: &RunReport) -> std::io::Result<std::path::PathBuf> {
+    let page = run_page(rec, report)
+        .ok_or_else(|| std::io::Error::other("the run recorded no replay (RunOptions::replay_rate)"))?;
     let path = report.folder.join("report.html");
     page.write(&path)?;
     Ok(path)
 }
 
-/// Writes `out/report.html` of `detumble paper`: the four runs' replays (a selector), Table 5
-/// side by side (`table5`), the claims, the four runs' metrics and the comparison figures.
-/// `reports` and `recs` are in the order `sim2_ppasmc`, `sim2_smc`, `sim1_deformable`,
-/// `sim1_undeformable`.
+/// The page of `detumble paper`: the runs' replays (a selector), Table 5 side by side
+/// (`table5`), the claims, the four runs' metrics and the comparison figures. `reports` and
+/// `recs` are in the order `sim2_ppasmc`, `sim2_smc`, `sim1_deformable`, `sim1_undeformable`;
+/// `None` unless there are four.
+pub fn paper_page<'a>(
+    reports: &[RunReport],
+    recs: &'a [Recorder],
+    table5: Table,
+    claims: &[Claim],
+) -> Option<Page<'a>> {
+    if reports.len() != 4 || recs.len() != 4 {
+        return None;
+    }
+    let replays =
+        reports.iter().zip(recs).filter_map(|(r, rec)| rec.replay.as_ref().map(|rp| (r.name.clone(), rp))).collect();
+    let summaries: Vec<(&str, &Summary)> = reports.iter().map(|r| (r.name.as_str(), &r.summary)).collect();
+    let mut figures = paper_figures(&recs[0], &recs[1], &recs[2], &recs[3]);
+    figures.extend(run_figures(&recs[0]).into_iter().take(1).map(|mut f| {
+        f.title = format!("{} ({})", f.title, reports[0].name);
+        f
+    }));
+    Some(Page {
+        title: "detumble paper: the paper's two studies".into(),
+        subtitle: reports.iter().map(run_subtitle).collect::<Vec<_>>().join(" "),
+        replays,
+        tables: vec![table5, claims_table(claims), summary_table("Metrics of the four runs", &summaries)],
+        figures,
+        max_replay_bytes: MAX_PAPER_REPLAY_BYTES,
+    })
+}
+
+/// Writes [`paper_page`] to `out/report.html` and returns the file's path.
 pub fn write_paper_report(
     out: &Path,
     reports: &[RunReport],
@@ -518,26 +550,8 @@ pub fn write_paper_report(
     table5: Table,
     claims: &[Claim],
 ) -> std::io::Result<std::path::PathBuf> {
-    if reports.len() != 4 || recs.len() != 4 {
-        return Err(std::io::Error::other("the paper's report needs its four runs"));
-    }
-    let replays =
-        reports.iter().zip(recs).filter_map(|(r, rec)| rec.replay.as_ref().map(|rp| (r.name.clone(), rp))).collect();
-    let names: Vec<&str> = reports.iter().map(|r| r.name.as_str()).collect();
-    let summaries: Vec<(&str, &Summary)> = reports.iter().map(|r| (r.name.as_str(), &r.summary)).collect();
-    let mut figures = paper_figures(&recs[0], &recs[1], &recs[2], &recs[3]);
-    figures.extend(run_figures(&recs[0]).into_iter().take(1).map(|mut f| {
-        f.title = format!("{} ({})", f.title, names[0]);
-        f
-    }));
-    let page = Page {
-        title: "detumble paper: the paper's two studies".into(),
-        subtitle: reports.iter().map(run_subtitle).collect::<Vec<_>>().join(" "),
-        replays,
-        tables: vec![table5, claims_table(claims), summary_table("Metrics of the four runs", &summaries)],
-        figures,
-        max_replay_bytes: MAX_PAPER_REPLAY_BYTES,
-    };
+    let page = paper_page(reports, recs, table5, claims)
+        .ok_or_else(|| std::io::Error::other("the paper's report needs its four runs"))?;
     let path = out.join("report.html");
     page.write(&path)?;
     Ok(path)
