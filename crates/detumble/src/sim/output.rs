@@ -57,6 +57,24 @@ pub fn run_to_folder(
     scenario: Scenario,
     out: &Path,
     window: [f64; 2],
+    progress: impl FnMut(f64, f64),
+) -> Result<(RunReport, Recorder)> {
+    run_to_folder_with(scenario, out, window, &RunOptions::default(), progress)
+}
+
+/// What [`run_to_folder_with`] records besides the time series.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Also record the poses of the report's 3-D replay at this rate [Hz] (`Recorder::replay`).
+    pub replay_rate: Option<f64>,
+}
+
+/// [`run_to_folder`] with options.
+pub fn run_to_folder_with(
+    scenario: Scenario,
+    out: &Path,
+    window: [f64; 2],
+    options: &RunOptions,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<(RunReport, Recorder)> {
     let io = |e: std::io::Error, what: &Path| crate::files::io_error(what, e);
@@ -71,6 +89,9 @@ pub fn run_to_folder(
     let partial = folder.path().to_path_buf();
     let csv_path = partial.join("timeseries.csv");
     let mut rec = Recorder::new(&sim).with_csv(&csv_path).map_err(|e| io(e, &csv_path))?;
+    if let Some(rate) = options.replay_rate {
+        rec = rec.with_replay(&sim, rate);
+    }
     let t0 = std::time::Instant::now();
     let result = sim.run(&mut rec, |t| progress(t, duration));
     let wall = t0.elapsed().as_secs_f64();
