@@ -12,8 +12,12 @@ pub mod metrics;
 pub mod claims;
 pub mod builtin;
 pub mod output;
+pub mod state;
+pub mod external;
 
+pub use external::{ExternalController, Observation};
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
+pub use state::{ArmState, SimState};
 
 use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
 use crate::control::impedance::{drive_reference, Impedance};
@@ -55,6 +59,14 @@ pub enum SimError {
         /// The underlying error.
         source: Error,
     },
+    /// An external controller (see [`Simulation::set_external_controller`]) failed.
+    #[error("external controller failed at t = {t:.4} s: {message}")]
+    Controller {
+        /// Simulated time [s].
+        t: f64,
+        /// Its message.
+        message: String,
+    },
 }
 
 /// Largest number of per-arm internal states a multi-stage integrator carries (impedance 2,
@@ -94,6 +106,8 @@ struct ArmControl {
     p_h0: Vec3,
     c0: Vec3,
     face_sign: f64,
+    /// the model estimates the controller started from (`beta_bar`, `beta_hat(0)`) [kg m^2; kg]
+    beta: [f64; 8],
 }
 
 impl ArmControl {
@@ -204,6 +218,9 @@ pub struct Simulation {
     history: bool,
     /// which tips touched at the last step (bit k: tip k)
     contact_mask: u64,
+    /// a user's controller in place of the built-in one (`external.rs`), and what it sees
+    external: Option<Box<dyn ExternalController>>,
+    observation: Observation,
 }
 
 fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -300,6 +317,7 @@ impl Simulation {
                 scenario::BetaEstimate::Apparent => arm.dofs.iter().map(|&k| 1.0 / m_inv[(k, k)]).collect(),
                 scenario::BetaEstimate::Diagonal => arm.dofs.iter().map(|&k| rdata.mass_matrix_r[(k, k)]).collect(),
             };
+            let beta_arr: [f64; 8] = std::array::from_fn(|k| beta[k]);
             let prefix = format!("control (arm {})", a + 1);
             let controller: Box<dyn JointController + Send> = match ctl.kind {
                 ControllerKind::Smc => {
@@ -357,6 +375,7 @@ impl Simulation {
                 p_h0: rdata.world_from_body[arm.palm].trans,
                 c0: world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0)),
                 face_sign: s,
+                beta: beta_arr,
             });
         }
         let base_hold = (Vec3::new(q[0], q[1], q[2]), quat_to_matrix(&q[3..7]));
@@ -410,6 +429,8 @@ impl Simulation {
             vt_prev: [0.0; 6],
             history: false,
             contact_mask: 0,
+            external: None,
+            observation: Observation::new(n_tips),
             ref_data: Data::new(model),
             ref_q: q.clone(),
             ref_q_tree: vec![0.0; model.nq()],
@@ -577,6 +598,7 @@ impl Simulation {
         let eff = &self.robot.effector;
         let plan = self.scenario.effector;
         let measured_arm = self.scenario.control.wrist_on_measured_arm;
+        let external = self.external.is_some();
         let (q, v, vt) = if use_stage_state { (&self.xq, &self.xv, &self.xvt) } else { (&self.q, &self.v, &self.vt) };
         let wt = &self.tdata.world_from_body[0];
         let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
@@ -649,6 +671,8 @@ impl Simulation {
                 None => {
                     arm.controller.linearize(t, &e, &ed, &xrdd, &mut arm.command, &mut arm.slope_e, &mut arm.slope_edot)
                 }
+                // an external controller writes the commands afterwards (`external_update`)
+                Some(_) if external => {}
                 Some(dt) => arm.controller.update(t, dt, &e, &ed, &xrdd, &mut arm.command),
             }
         }
@@ -691,6 +715,7 @@ impl Simulation {
         self.rates(0, false, true)?;
         if self.control_due() {
             self.control(false);
+            self.external_update()?;
             for a in &self.arms {
                 finite("robot.command", &a.command, t)?;
             }
@@ -785,22 +810,38 @@ impl Simulation {
         recorder: &mut Recorder,
         mut progress: impl FnMut(f64),
     ) -> std::result::Result<StopReason, SimError> {
+        let stop = self.run_while(recorder, |t| {
+            progress(t);
+            true
+        })?;
+        Ok(stop.unwrap_or(StopReason::Duration))
+    }
+
+    /// [`Simulation::run`] that can be stopped: after each record `progress(t)` returns whether
+    /// to go on; `Ok(None)` when it stopped the run (e.g. on an interrupt).
+    pub fn run_while(
+        &mut self,
+        recorder: &mut Recorder,
+        mut progress: impl FnMut(f64) -> bool,
+    ) -> std::result::Result<Option<StopReason>, SimError> {
         let total = (self.scenario.duration / self.scenario.dt).round() as u64;
         let per_record = self.control_every * self.record_every;
         while self.steps < total {
             if self.steps.is_multiple_of(per_record) {
                 self.step_recording(Some(recorder))?;
-                progress(self.t);
+                if !progress(self.t) {
+                    return Ok(None);
+                }
                 if let Some(w) = self.scenario.stop_omega_deg {
                     if self.target_omega_world().norm().to_degrees() < w {
-                        return Ok(StopReason::Detumbled);
+                        return Ok(Some(StopReason::Detumbled));
                     }
                 }
             } else {
                 self.step()?;
             }
         }
-        Ok(StopReason::Duration)
+        Ok(Some(StopReason::Duration))
     }
 
     /// One linearly implicit Euler step with the controllers evaluated continuously:

@@ -1,0 +1,174 @@
+//! The simulation state as one value: everything a run carries from one plant step to the next
+//! (time, robot and target states, the arms' control internals, the contact memory), so a run
+//! can be saved, branched and restored.
+//!
+//! [`Simulation::set_state`] restarts the multistep history (the `bdf2` integrator's first step
+//! after it is a ROS2 step, as after a contact event): a state set from outside need not lie on
+//! the trajectory that history came from. The sampled integrators (`rk4`,
+//! `semi_implicit_euler`) carry no history, so with them a run restored from a state continues
+//! bit-identically to the run it was taken from; with any integrator, two runs restored from
+//! the same state are bit-identical to each other.
+
+use super::Simulation;
+use crate::configuration::check_vector;
+use crate::contact::ContactMemory;
+use crate::error::{Error, Result};
+
+/// Per-arm control state (the 8 controlled coordinates: joints 1-7 [rad], the drive `x_c` [m]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmState {
+    /// Impedance adjustment `(dx [m], dx_dot [m/s], dx_ddot [m/s^2])`.
+    pub impedance: [f64; 3],
+    /// Filtered total normal force of the effector [N].
+    pub force_filtered: f64,
+    /// Its rate at the last continuous evaluation [N/s].
+    pub force_rate: f64,
+    /// The controller's internal states (PPASMC: `[beta_hat (8); f_hat (8)]`; SMC: none).
+    pub controller: Vec<f64>,
+    /// The controller's funnel clamp-event counter [-].
+    pub clamp_events: u64,
+    /// Held commands (7 joint torques [N m], drive force [N]).
+    pub command: [f64; 8],
+    /// Current references `(x_r, x_r_dot, x_r_ddot)` per coordinate [rad, rad/s, rad/s^2; m, m/s, m/s^2].
+    pub reference: [[f64; 3]; 8],
+    /// Tracking errors `e = x_r - x` at the last control update [rad; m].
+    pub error: [f64; 8],
+    /// Full-pose following: the joint references the next update refines (warm start) [rad].
+    pub full_ref: [f64; 7],
+}
+
+/// The whole state of a [`Simulation`] between two plant steps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimState {
+    /// Simulated time [s] (always `steps * dt`).
+    pub t: f64,
+    /// Plant steps taken [-].
+    pub steps: u64,
+    /// Robot reduced configuration (free base `[x y z qw qx qy qz]` [m, -], then the joints).
+    pub q: Vec<f64>,
+    /// Robot reduced velocity (base `[omega_body; v_body]` [rad/s, m/s], then the joints).
+    pub v: Vec<f64>,
+    /// Target configuration `[x y z qw qx qy qz]` [m, -].
+    pub qt: [f64; 7],
+    /// Target velocity `[omega_body; v_body]` [rad/s, m/s].
+    pub vt: [f64; 6],
+    /// Per-arm control state (two arms).
+    pub arms: Vec<ArmState>,
+    /// Per-tip contact history.
+    pub memory: ContactMemory,
+    /// Which tips touched at the last step (bit k: tip k).
+    pub contact_mask: u64,
+}
+
+impl Simulation {
+    /// The current state (a copy).
+    pub fn state(&self) -> SimState {
+        SimState {
+            t: self.t,
+            steps: self.steps,
+            q: self.q.clone(),
+            v: self.v.clone(),
+            qt: self.qt,
+            vt: self.vt,
+            arms: self
+                .arms
+                .iter()
+                .map(|a| {
+                    let mut controller = vec![0.0; a.controller.internal_len()];
+                    a.controller.internal_state(&mut controller);
+                    ArmState {
+                        impedance: [a.impedance.dx, a.impedance.dx_dot, a.impedance.dx_ddot],
+                        force_filtered: a.force_filtered,
+                        force_rate: a.force_rate,
+                        controller,
+                        clamp_events: a.controller.clamp_events(),
+                        command: a.command,
+                        reference: a.reference.map(|(x, xd, xdd)| [x, xd, xdd]),
+                        error: a.error,
+                        full_ref: a.full_ref,
+                    }
+                })
+                .collect(),
+            memory: self.memory.clone(),
+            contact_mask: self.contact_mask,
+        }
+    }
+
+    /// Sets the state (as taken by [`Simulation::state`], possibly edited) and restarts the
+    /// multistep history. Checks every length and that every number is finite; on error the
+    /// simulation is unchanged. The time is `steps * dt`; `t` must agree with it to 1e-9 s.
+    pub fn set_state(&mut self, s: &SimState) -> Result<()> {
+        check_vector("state.q", &s.q, self.q.len())?;
+        check_vector("state.v", &s.v, self.v.len())?;
+        check_vector("state.target_q", &s.qt, 7)?;
+        check_vector("state.target_v", &s.vt, 6)?;
+        if s.arms.len() != self.arms.len() {
+            return Err(Error::DimensionMismatch {
+                quantity: "state.arms".into(),
+                expected: self.arms.len(),
+                found: s.arms.len(),
+            });
+        }
+        let n_tips = self.memory.impact_speed.len();
+        let m = &s.memory;
+        for (what, len) in [
+            ("impact_speed", m.impact_speed.len()),
+            ("deflection", m.deflection.len()),
+            ("deflection_rate", m.deflection_rate.len()),
+            ("slipping", m.slipping.len()),
+        ] {
+            if len != n_tips {
+                return Err(Error::DimensionMismatch {
+                    quantity: format!("state.contact.{what}"),
+                    expected: n_tips,
+                    found: len,
+                });
+            }
+        }
+        check_vector("state.contact.impact_speed", &m.impact_speed, n_tips)?;
+        let flat = |v: &[crate::math::Vec3]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<f64>>();
+        check_vector("state.contact.deflection", &flat(&m.deflection), 3 * n_tips)?;
+        check_vector("state.contact.deflection_rate", &flat(&m.deflection_rate), 3 * n_tips)?;
+        for (k, (a, arm)) in s.arms.iter().zip(&self.arms).enumerate() {
+            let p = |f: &str| format!("state.arms[{k}].{f}");
+            check_vector(&p("controller"), &a.controller, arm.controller.internal_len())?;
+            check_vector(&p("impedance"), &a.impedance, 3)?;
+            check_vector(&p("force_filter"), &[a.force_filtered, a.force_rate], 2)?;
+            check_vector(&p("command"), &a.command, 8)?;
+            check_vector(&p("reference"), a.reference.as_flattened(), 24)?;
+            check_vector(&p("error"), &a.error, 8)?;
+            check_vector(&p("full_ref"), &a.full_ref, 7)?;
+        }
+        let dt = self.scenario.dt;
+        let t = s.steps as f64 * dt;
+        if !((s.t - t).abs() <= 1e-9) {
+            return Err(Error::InvalidParameter {
+                field: "state.t".into(),
+                reason: format!("t = {} s does not match steps * dt = {} * {} s = {t} s", s.t, s.steps, dt),
+            });
+        }
+        self.t = t;
+        self.steps = s.steps;
+        self.q.copy_from_slice(&s.q);
+        self.v.copy_from_slice(&s.v);
+        self.qt = s.qt;
+        self.vt = s.vt;
+        for (arm, a) in self.arms.iter_mut().zip(&s.arms) {
+            arm.impedance.dx = a.impedance[0];
+            arm.impedance.dx_dot = a.impedance[1];
+            arm.impedance.dx_ddot = a.impedance[2];
+            arm.force_filtered = a.force_filtered;
+            arm.force_rate = a.force_rate;
+            arm.controller.set_internal_state(&a.controller);
+            arm.controller.set_clamp_events(a.clamp_events);
+            arm.command = a.command;
+            arm.reference = a.reference.map(|[x, xd, xdd]| (x, xd, xdd));
+            arm.error = a.error;
+            arm.full_ref = a.full_ref;
+        }
+        self.memory.clone_from(&s.memory);
+        self.contact_mask = s.contact_mask;
+        self.history = false;
+        Ok(())
+    }
+}
