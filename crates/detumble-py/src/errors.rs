@@ -7,8 +7,8 @@ use detumble::sim::SimError;
 use detumble::Error;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::IntoPyObjectExt;
 use pyo3::types::PyDict;
+use pyo3::IntoPyObjectExt;
 
 /// An instance of `detumble._errors.<class>(message, **kwargs)` as a `PyErr`.
 pub fn raise(py: Python<'_>, class: &str, message: String, kwargs: &[(&str, Py<PyAny>)]) -> PyErr {

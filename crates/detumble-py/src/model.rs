@@ -147,7 +147,14 @@ impl PyModel {
             .iter()
             .enumerate()
             .map(|(i, b)| {
-                (b.joint_name.clone(), b.joint.type_name().to_string(), m.q_index(i), m.v_index(i), b.joint.nq(), b.joint.nv())
+                (
+                    b.joint_name.clone(),
+                    b.joint.type_name().to_string(),
+                    m.q_index(i),
+                    m.v_index(i),
+                    b.joint.nq(),
+                    b.joint.nv(),
+                )
             })
             .collect()
     }
@@ -312,7 +319,13 @@ impl PyModel {
     }
 
     fn __repr__(&self) -> String {
-        format!("Model(name={:?}, nq={}, nv={}, bodies={})", self.model.name(), self.model.nq(), self.model.nv(), self.model.nb())
+        format!(
+            "Model(name={:?}, nq={}, nv={}, bodies={})",
+            self.model.name(),
+            self.model.nq(),
+            self.model.nv(),
+            self.model.nb()
+        )
     }
 }
 

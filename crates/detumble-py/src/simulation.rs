@@ -124,9 +124,9 @@ impl PySimulation {
             Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(
                 "this Simulation is busy (called from its own controller or from another thread while it runs)",
             )),
-            Err(TryLockError::Poisoned(_)) => {
-                Err(PyRuntimeError::new_err("this Simulation was left inconsistent by an internal panic; build a new one"))
-            }
+            Err(TryLockError::Poisoned(_)) => Err(PyRuntimeError::new_err(
+                "this Simulation was left inconsistent by an internal panic; build a new one",
+            )),
         }
     }
 }
@@ -167,7 +167,10 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
                 if frac * 10.0 >= next_decile as f64 - 1e-9 {
                     next_decile = (frac * 10.0).floor() as i32 + 1;
                     let el = t0.elapsed().as_secs_f64();
-                    eprintln!("{name:<18} {:3.0}%  t = {t:6.1} s of {duration:.0} s  ({el:5.1} s elapsed)", 100.0 * frac);
+                    eprintln!(
+                        "{name:<18} {:3.0}%  t = {t:6.1} s of {duration:.0} s  ({el:5.1} s elapsed)",
+                        100.0 * frac
+                    );
                 }
             }
             records += 1;
