@@ -72,6 +72,9 @@ fn root_joint(base: &str) -> PyResult<RootJoint> {
     }
 }
 
+/// A world pose as numpy: rotation (3, 3) and position (3,).
+type Pose<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// `m` (column-major) as a new C-ordered numpy matrix.
 fn matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     let (r, c) = m.shape();
@@ -273,7 +276,7 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         body: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<Pose<'py>> {
         let b = self.body(py, body)?;
         let nq = self.model.nq();
         with_vector(py, q, "q", nq, |q| {

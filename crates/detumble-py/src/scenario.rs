@@ -35,7 +35,7 @@ impl PyScenario {
 }
 
 /// A Python value as a TOML value (bool, int, float, str, list/tuple, dict).
-fn to_toml(py: Python<'_>, path: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+fn to_toml(path: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -50,12 +50,12 @@ fn to_toml(py: Python<'_>, path: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::V
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items: Vec<Bound<'_, PyAny>> = v.try_iter()?.collect::<PyResult<_>>()?;
-        return Ok(toml::Value::Array(items.iter().map(|x| to_toml(py, path, x)).collect::<PyResult<_>>()?));
+        return Ok(toml::Value::Array(items.iter().map(|x| to_toml(path, x)).collect::<PyResult<_>>()?));
     }
     if let Ok(d) = v.cast::<PyDict>() {
         let mut t = toml::Table::new();
         for (k, x) in d.iter() {
-            t.insert(k.extract::<String>()?, to_toml(py, path, &x)?);
+            t.insert(k.extract::<String>()?, to_toml(path, &x)?);
         }
         return Ok(toml::Value::Table(t));
     }
@@ -138,7 +138,7 @@ impl PyScenario {
     /// ``--set``, e.g. ``"contact.friction.mu"``, ``"duration"``, ``"control.kind"``); the
     /// result is validated. ``value``: bool, int, float, str, list or dict, in the field's unit.
     fn set(&self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let v = to_toml(py, path, value)?;
+        let v = to_toml(path, value)?;
         let text = toml::to_string(&self.inner).map_err(|e| scenario_error(py, &self.source, e.to_string()))?;
         Self::parse(py, &text, &self.source, &[format!("{path}={v}")])
     }

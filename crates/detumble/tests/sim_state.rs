@@ -66,10 +66,14 @@ fn state_round_trips_and_restored_runs_are_identical() {
         for kind in [ControllerKind::Smc, ControllerKind::Ppasmc] {
             let sc = short(kind, integrator);
             let mut a = Simulation::new(sc.clone()).unwrap();
-            // 3 s: in contact, with contact memory and impedance adjustment under way
-            steps(&mut a, 3000);
+            // 3 s: contact made, with contact memory and impedance adjustment under way
+            let mut touched = false;
+            for _ in 0..3000 {
+                a.step().unwrap();
+                touched |= a.records.iter().any(|r| r.in_contact);
+            }
+            assert!(touched, "{integrator:?} {kind:?}: no contact by 3 s");
             let s = a.state();
-            assert!(s.memory.impact_speed.iter().any(|x| *x != 0.0), "{integrator:?} {kind:?}: no contact by 3 s");
             // state -> set_state -> state is exact
             let mut b = Simulation::new(sc.clone()).unwrap();
             b.set_state(&s).unwrap();

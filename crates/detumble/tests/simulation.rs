@@ -174,6 +174,7 @@ fn divergence_stops_with_the_quantity_and_keeps_the_record() {
             assert!(*t > 0.0 && *t < 10.0);
         }
         SimError::Dynamics { t, .. } => assert!(*t > 0.0 && *t < 10.0),
+        SimError::Controller { .. } => panic!("no external controller in this run: {err}"),
     }
     let msg = err.to_string();
     assert!(msg.contains("t = "), "{msg}");

@@ -141,7 +141,8 @@ impl Simulation {
         }
         let dt = self.scenario.dt;
         let t = s.steps as f64 * dt;
-        if !((s.t - t).abs() <= 1e-9) {
+        let off = (s.t - t).abs();
+        if off.is_nan() || off > 1e-9 {
             return Err(Error::InvalidParameter {
                 field: "state.t".into(),
                 reason: format!("t = {} s does not match steps * dt = {} * {} s = {t} s", s.t, s.steps, dt),
