@@ -32,18 +32,27 @@ import detumble  # noqa: E402
 
 
 def whole_run(cli, name, repeat):
+    """Wall and CPU time (user + system; less sensitive to other load on a shared machine)."""
+    import resource
+
     sc = detumble.Scenario.builtin(name)
-    py_t, cli_t = [], []
+    py_t, cli_t, py_cpu, cli_cpu = [], [], [], []
     with tempfile.TemporaryDirectory() as out:
         for _ in range(repeat):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             subprocess.run([cli, "run", name, "--no-plots", "--out", out], check=True, capture_output=True)
             cli_t.append(time.perf_counter() - t0)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cli_cpu.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+            c0 = time.process_time()
             t0 = time.perf_counter()
             detumble.run(sc)
             py_t.append(time.perf_counter() - t0)
+            py_cpu.append(time.process_time() - c0)
     return {"scenario": name, "simulated_s": sc.duration, "cli_wall_s": min(cli_t), "python_wall_s": min(py_t),
-            "ratio_python_over_cli": min(py_t) / min(cli_t), "cli_all": cli_t, "python_all": py_t}
+            "ratio_python_over_cli": min(py_t) / min(cli_t), "cli_cpu_s": min(cli_cpu), "python_cpu_s": min(py_cpu),
+            "ratio_cpu": min(py_cpu) / min(cli_cpu), "cli_all": cli_t, "python_all": py_t}
 
 
 def per_call():
@@ -82,9 +91,17 @@ def controller_cost(repeat):
         builtin.append(detumble.run(sc).wall_time)
         python.append(detumble.run(sc, controller=smc(sc)).wall_time)
     updates = round(sc.duration / sc.get("control.dt"))
+    per_step = (min(python) - min(builtin)) / updates * 1e6
+    # the controller's own numpy code, called alone on a real observation: the rest of the
+    # per-step cost is the hook (observation dict, GIL, call, commands back)
+    sim = detumble.Simulation(sc)
+    sim.advance_to(5.0)
+    obs, f = sim.observation(), smc(sc)
+    law = min(timeit.repeat(lambda: f(5.0, obs), number=5000, repeat=5)) / 5000 * 1e6
+    observation = min(timeit.repeat(sim.observation, number=5000, repeat=5)) / 5000 * 1e6
     return {"scenario": "sim2_smc, rk4, 20 s", "control_updates": updates, "builtin_wall_s": min(builtin),
-            "python_wall_s": min(python),
-            "python_controller_us_per_step": (min(python) - min(builtin)) / updates * 1e6}
+            "python_wall_s": min(python), "python_controller_us_per_step": per_step,
+            "controller_law_alone_us": law, "observation_dict_us": observation, "hook_us_per_step": per_step - law}
 
 
 def main():
@@ -103,13 +120,17 @@ def main():
           f"pin.aba {pc['pin_aba_us']:.2f} us (ratio {pc['ratio_aba']:.2f})")
     out["controller"] = controller_cost(a.repeat)
     c = out["controller"]
-    print(f"Python controller: {c['python_controller_us_per_step']:.1f} us per control step "
-          f"({c['control_updates']} updates; run {c['python_wall_s']:.2f} s vs built-in {c['builtin_wall_s']:.2f} s)")
+    print(f"Python controller: {c['python_controller_us_per_step']:.1f} us per control step for the SMC of "
+          f"examples/python/custom_controller.py: its numpy law {c['controller_law_alone_us']:.1f} us, the hook "
+          f"(observation dict, call, commands back) {c['hook_us_per_step']:.1f} us, of which building the observation "
+          f"dict {c['observation_dict_us']:.1f} us ({c['control_updates']} updates; "
+          f"run {c['python_wall_s']:.2f} s vs built-in {c['builtin_wall_s']:.2f} s)")
     if not a.skip_run:
         out["whole_run"] = whole_run(a.cli, a.scenario, a.repeat)
         w = out["whole_run"]
-        print(f"900 s run {w['scenario']}: detumble.run {w['python_wall_s']:.2f} s vs CLI {w['cli_wall_s']:.2f} s "
-              f"(ratio {w['ratio_python_over_cli']:.3f}; best of {a.repeat})")
+        print(f"900 s run {w['scenario']}: detumble.run {w['python_wall_s']:.2f} s vs CLI {w['cli_wall_s']:.2f} s wall "
+              f"(ratio {w['ratio_python_over_cli']:.3f}), CPU {w['python_cpu_s']:.2f} s vs {w['cli_cpu_s']:.2f} s "
+              f"(ratio {w['ratio_cpu']:.3f}); best of {a.repeat}")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=2)

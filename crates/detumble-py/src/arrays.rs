@@ -2,16 +2,17 @@
 //! contiguous float64 arrays, which the dynamics calls read in place).
 
 use crate::errors::raise;
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 /// A new C-ordered float64 array of `shape` holding `data` (row-major).
 pub fn to_array<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> PyResult<Bound<'py, PyAny>> {
-    let a = PyArray1::from_slice(py, data);
-    if shape.len() == 1 {
-        return Ok(a.into_any());
-    }
-    Ok(a.reshape(shape)?.into_any())
+    debug_assert_eq!(shape.iter().product::<usize>(), data.len());
+    // SAFETY: every element is written below before the array is handed to Python
+    let a = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+    // SAFETY: the array is new, C-contiguous, and not shared yet
+    unsafe { a.as_slice_mut() }?.copy_from_slice(data);
+    Ok(a.into_any())
 }
 
 /// Any array-like (numpy array, list, tuple, scalar) as float64: `(shape, row-major data)`.
@@ -43,8 +44,9 @@ pub fn array_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult
     Ok((shape, data))
 }
 
-/// A 1-D argument of `expected` entries, borrowed when it is a contiguous float64 array
-/// (no copy), converted otherwise; a wrong shape raises `ShapeError`.
+/// A 1-D argument of `expected` entries, read in place when it is a contiguous float64 array
+/// (no copy), converted otherwise; a wrong shape raises `ShapeError`. `f` must not run Python
+/// code (it calls the library only), so that nothing can write the array while it reads it.
 pub fn with_vector<R>(
     py: Python<'_>,
     obj: &Bound<'_, PyAny>,
@@ -53,8 +55,10 @@ pub fn with_vector<R>(
     f: impl FnOnce(&[f64]) -> PyResult<R>,
 ) -> PyResult<R> {
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        let ro: PyReadonlyArray1<'_, f64> = a.readonly();
-        if let Ok(s) = ro.as_slice() {
+        // SAFETY: the GIL is held for the whole call and `f` runs no Python code, so no other
+        // code can write or free the array while the slice lives (rust-numpy's `readonly()`
+        // borrow tracking guards against the same and costs ~0.5 us per argument)
+        if let Ok(s) = unsafe { a.as_slice() } {
             if s.len() != expected {
                 return Err(shape_error(py, name, &[expected], &[s.len()]));
             }

@@ -75,6 +75,16 @@ fn root_joint(base: &str) -> PyResult<RootJoint> {
 /// A world pose as numpy: rotation (3, 3) and position (3,).
 type Pose<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
+/// A symmetric `m` as a new numpy matrix: its column-major data is its row-major data.
+fn symmetric<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    let (r, c) = m.shape();
+    // SAFETY: every element is written below before the array is handed to Python
+    let out = unsafe { PyArray2::<f64>::new(py, [r, c], false) };
+    // SAFETY: the array is new, C-contiguous, and not shared yet
+    unsafe { out.as_slice_mut() }.expect("a new array is contiguous").copy_from_slice(m.as_slice());
+    out
+}
+
 /// `m` (column-major) as a new C-ordered numpy matrix.
 fn matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     let (r, c) = m.shape();
@@ -177,9 +187,12 @@ impl PyModel {
     fn mass_matrix<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let nq = self.model.nq();
         with_vector(py, q, "q", nq, |q| {
-            self.check_q(py, q)?;
-            Ok(matrix(py, crba(&self.model, &mut self.data, q)))
-        })
+            Ok(check_configuration(&self.model, "q", q).map(|_| {
+                crba(&self.model, &mut self.data, q);
+            }))
+        })?
+        .map_err(|e| from_input(py, &e))?;
+        Ok(symmetric(py, &self.data.mass_matrix))
     }
 
     /// The mass matrix by CRBA (same as ``mass_matrix``; Pinocchio's name).
@@ -223,14 +236,17 @@ impl PyModel {
         with_vector(py, q, "q", nq, |q| {
             with_vector(py, v, "v", nv, |v| {
                 with_vector(py, tau, "tau", nv, |tau| {
-                    self.check_q(py, q)?;
-                    self.check(py, "v", v)?;
-                    self.check(py, "tau", tau)?;
-                    let a = aba(&self.model, &mut self.data, q, v, tau, None);
-                    Ok(PyArray1::from_slice(py, a.as_slice()))
+                    let r = check_configuration(&self.model, "q", q)
+                        .and_then(|_| check_vector("v", v, nv))
+                        .and_then(|_| check_vector("tau", tau, nv));
+                    Ok(r.map(|_| {
+                        aba(&self.model, &mut self.data, q, v, tau, None);
+                    }))
                 })
             })
-        })
+        })?
+        .map_err(|e| from_input(py, &e))?;
+        Ok(PyArray1::from_slice(py, self.data.ddq.as_slice()))
     }
 
     /// The ``6 x nv`` Jacobian of ``body`` (name or index), rows ``[angular; linear]``:
@@ -342,18 +358,22 @@ impl PyModel {
         zeros: &[f64],
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (nq, nv) = (self.model.nq(), self.model.nv());
-        let body = |s: &mut Self, q: &[f64], v: &[f64], a: &[f64]| -> PyResult<Bound<'py, PyArray1<f64>>> {
-            s.check_q(py, q)?;
-            s.check(py, "v", v)?;
-            s.check(py, "a", a)?;
-            let tau = rnea(&s.model, &mut s.data, q, v, a, None);
-            Ok(PyArray1::from_slice(py, tau.as_slice()))
+        let body = |s: &mut Self, q: &[f64], v: &[f64], a: &[f64]| -> PyResult<detumble::Result<()>> {
+            let r = check_configuration(&s.model, "q", q)
+                .and_then(|_| check_vector("v", v, nv))
+                .and_then(|_| check_vector("a", a, nv));
+            if r.is_ok() {
+                rnea(&s.model, &mut s.data, q, v, a, None);
+            }
+            Ok(r)
         };
         with_vector(py, q, "q", nq, |q| {
             with_vector(py, v, "v", nv, |v| match a {
                 Some(a) => with_vector(py, a, "a", nv, |a| body(self, q, v, a)),
                 None => body(self, q, v, zeros),
             })
-        })
+        })?
+        .map_err(|e| from_input(py, &e))?;
+        Ok(PyArray1::from_slice(py, self.data.tau.as_slice()))
     }
 }
