@@ -390,7 +390,9 @@ function legend(r) {
     `<div><span class="sw" style="background:#22d3ee"></span>contact faces (&plusmn;y)</div>` +
     `<div><span class="sw" style="background:#3ddc84"></span>tip in contact</div>` +
     `<div><span class="sw" style="background:#ff5522"></span>force on the target: 1 m = ${perMetre.toPrecision(3)} N ` +
-    `(largest ${r.force_max.toPrecision(3)} N)</div>`;
+    `(largest ${r.force_max.toPrecision(3)} N)</div>` +
+    `<div>${r.frames} recorded frames at ${Number(r.rate.toPrecision(4))} Hz` +
+    `${r.stride > 1 ? ` (every ${r.stride}th of the run's)` : ''}</div>`;
 }
 
 function selectRun(k, t) {
