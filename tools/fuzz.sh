@@ -16,4 +16,9 @@ for t in scenario overrides urdf states; do
     cargo +nightly fuzz run "$t" "corpus/$t" -- -max_total_time="$SECONDS_EACH" -max_len=65536 -rss_limit_mb=4096 2>&1 \
         | grep -E "^#[0-9]+ *(DONE|INITED)|Done [0-9]+ runs|SUMMARY|panicked|ERROR" || true
 done
-ls artifacts/*/ 2>/dev/null && echo "artifacts above: crashes found" || echo "no crashes"
+if find artifacts -type f 2>/dev/null | grep -q .; then
+    find artifacts -type f
+    echo "crashes found (the files above)"
+    exit 1
+fi
+echo "no crashes"
