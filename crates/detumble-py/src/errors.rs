@@ -39,11 +39,27 @@ pub fn line_of(message: &str) -> Option<usize> {
 /// A scenario error: `field` (dotted path or source name) and `line` (when the message has one).
 pub fn scenario_error(py: Python<'_>, field: &str, message: String) -> PyErr {
     let line = line_of(&message);
+    scenario_error_at(py, field, line, None, message)
+}
+
+/// A scenario error with its location as the library gives it: `field`, `line` (1-based, in
+/// `source`) and `source` (a file path, `built-in scenario 'NAME'` or `--set KEY=VALUE`).
+pub fn scenario_error_at(
+    py: Python<'_>,
+    field: &str,
+    line: Option<usize>,
+    source: Option<&str>,
+    message: String,
+) -> PyErr {
     raise(
         py,
         "ScenarioError",
         message,
-        &[("field", field.into_pyobject(py).unwrap().into_any().unbind()), ("line", opt(py, line))],
+        &[
+            ("field", field.into_pyobject(py).unwrap().into_any().unbind()),
+            ("line", opt(py, line)),
+            ("source", source.map(|s| obj(py, s)).unwrap_or_else(|| py.None())),
+        ],
     )
 }
 
@@ -57,6 +73,9 @@ fn obj<'py, T: IntoPyObject<'py>>(py: Python<'py>, x: T) -> Py<PyAny> {
 
 /// A library error met while reading or checking a scenario: always a `ScenarioError`.
 pub fn from_scenario(py: Python<'_>, e: &Error) -> PyErr {
+    if let Error::Scenario { origin, line, field, .. } = e {
+        return scenario_error_at(py, field, *line, Some(origin), e.to_string());
+    }
     let field = match e {
         Error::InvalidParameter { field, .. } => field.clone(),
         Error::DimensionMismatch { quantity, .. } | Error::NonFinite { quantity, .. } => quantity.clone(),
@@ -81,6 +100,7 @@ pub fn from_input(py: Python<'_>, e: &Error) -> PyErr {
             raise(py, "InputError", msg, &[("quantity", obj(py, quantity.as_str())), ("index", obj(py, *index))])
         }
         Error::InvalidParameter { field, .. } => scenario_error(py, field, msg),
+        Error::Scenario { origin, line, field, .. } => scenario_error_at(py, field, *line, Some(origin), msg),
         Error::Urdf { element, .. } => raise(py, "ModelError", msg, &[("element", obj(py, element.as_str()))]),
         Error::InvalidInertia { body: name, .. }
         | Error::InvalidJoint { joint: name, .. }

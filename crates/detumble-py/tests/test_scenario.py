@@ -69,7 +69,8 @@ def test_syntax_error_has_line():
     with pytest.raises(ScenarioError) as e:
         Scenario.from_str(text, source="bad.toml")
     assert e.value.line == 3
-    assert e.value.field == "bad.toml"
+    assert e.value.source == "bad.toml" and e.value.field == ""
+    assert str(e.value).startswith("bad.toml:3: ")
     assert isinstance(e.value, ValueError) and isinstance(e.value, detumble.DetumbleError)
 
 
@@ -84,7 +85,7 @@ def test_invalid_value_names_the_field():
     with pytest.raises(ScenarioError) as e:
         Scenario.builtin("sim2_ppasmc").set("dt", -1.0)
     assert e.value.field is not None and "dt" in e.value.field
-    # controller gains are checked when the controllers are built
+    # every table is checked when the scenario is read, used by the run or not
     with pytest.raises(ScenarioError) as e:
         detumble.Simulation(Scenario.builtin("sim2_smc").set("control.smc_arm.lambda", 0.0))
     assert e.value.field.endswith(".lambda") and "must be positive" in str(e.value)

@@ -10,14 +10,23 @@ class DetumbleError(Exception):
 class ScenarioError(DetumbleError, ValueError):
     """A scenario could not be read or is invalid.
 
-    ``field``: the dotted path of the field at fault (``"contact.friction.mu"``), or the
-    source name for syntax errors; ``line``: the line in the TOML text, when known.
+    ``field``: the dotted path of the field at fault (``"contact.friction.mu"``; empty for
+    syntax errors); ``line``: the 1-based line in the TOML text, when the value was written
+    there; ``source``: where it came from (a file path, ``built-in scenario 'NAME'`` or
+    ``--set KEY=VALUE``), when known.
     """
 
-    def __init__(self, message: str, field: Optional[str] = None, line: Optional[int] = None):
+    def __init__(
+        self,
+        message: str,
+        field: Optional[str] = None,
+        line: Optional[int] = None,
+        source: Optional[str] = None,
+    ):
         super().__init__(message)
         self.field = field
         self.line = line
+        self.source = source
 
 
 class DivergenceError(DetumbleError, RuntimeError):
