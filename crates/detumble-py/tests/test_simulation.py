@@ -118,3 +118,11 @@ def test_a_huge_command_diverges_the_dynamics():
     with pytest.raises(DivergenceError) as e:
         sim.advance_to(1.0)
     assert e.value.quantity in ("robot.q", "robot.v", "target.q", "target.v", "mass_matrix")
+
+
+def test_docstrings_carry_units():
+    for obj in (detumble.Scenario, detumble.Simulation, detumble.Model, detumble.run, detumble.RunResult):
+        assert obj.__doc__ and len(obj.__doc__) > 80, obj
+    assert "[s]" in detumble.Simulation.advance_to.__doc__
+    assert "[N m" in detumble.Simulation.__doc__ and "[rad" in detumble.Model.__doc__
+    assert "[m]" in detumble.Model.com.__doc__
