@@ -39,6 +39,11 @@ pub fn line_of(message: &str) -> Option<usize> {
 /// A scenario error: `field` (dotted path or source name) and `line` (when the message has one).
 pub fn scenario_error(py: Python<'_>, field: &str, message: String) -> PyErr {
     let line = line_of(&message);
+    scenario_error_at(py, field, line, message)
+}
+
+/// A scenario error with a known `line`.
+fn scenario_error_at(py: Python<'_>, field: &str, line: Option<usize>, message: String) -> PyErr {
     raise(
         py,
         "ScenarioError",
@@ -57,7 +62,13 @@ fn obj<'py, T: IntoPyObject<'py>>(py: Python<'py>, x: T) -> Py<PyAny> {
 
 /// A library error met while reading or checking a scenario: always a `ScenarioError`.
 pub fn from_scenario(py: Python<'_>, e: &Error) -> PyErr {
+    if let Error::Scenario { origin, line, field, .. } = e {
+        // a syntax error names no field: the source then stands for it
+        let f = if field.is_empty() { origin } else { field };
+        return scenario_error_at(py, f, *line, e.to_string());
+    }
     let field = match e {
+        Error::Io { path, .. } => path.clone(),
         Error::InvalidParameter { field, .. } => field.clone(),
         Error::DimensionMismatch { quantity, .. } | Error::NonFinite { quantity, .. } => quantity.clone(),
         _ => String::new(),
@@ -81,6 +92,8 @@ pub fn from_input(py: Python<'_>, e: &Error) -> PyErr {
             raise(py, "InputError", msg, &[("quantity", obj(py, quantity.as_str())), ("index", obj(py, *index))])
         }
         Error::InvalidParameter { field, .. } => scenario_error(py, field, msg),
+        Error::Scenario { .. } => from_scenario(py, e),
+        Error::Io { path, .. } => raise(py, "InputError", msg, &[("quantity", obj(py, path.as_str()))]),
         Error::Urdf { element, .. } => raise(py, "ModelError", msg, &[("element", obj(py, element.as_str()))]),
         Error::InvalidInertia { body: name, .. }
         | Error::InvalidJoint { joint: name, .. }

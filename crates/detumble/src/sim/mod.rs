@@ -7,11 +7,13 @@
 //! = kinematics -> contact -> base hold -> dynamics -> rates.
 
 pub mod scenario;
+pub mod parse;
 pub mod record;
 pub mod metrics;
 pub mod claims;
 pub mod builtin;
 pub mod output;
+pub mod replay;
 pub mod state;
 pub mod external;
 
