@@ -77,6 +77,7 @@ pub fn from_scenario(py: Python<'_>, e: &Error) -> PyErr {
         return scenario_error_at(py, field, *line, Some(origin), e.to_string());
     }
     let field = match e {
+        Error::Io { path, .. } => path.clone(),
         Error::InvalidParameter { field, .. } => field.clone(),
         Error::DimensionMismatch { quantity, .. } | Error::NonFinite { quantity, .. } => quantity.clone(),
         _ => String::new(),
@@ -101,6 +102,7 @@ pub fn from_input(py: Python<'_>, e: &Error) -> PyErr {
         }
         Error::InvalidParameter { field, .. } => scenario_error(py, field, msg),
         Error::Scenario { origin, line, field, .. } => scenario_error_at(py, field, *line, Some(origin), msg),
+        Error::Io { path, .. } => raise(py, "InputError", msg, &[("quantity", obj(py, path.as_str()))]),
         Error::Urdf { element, .. } => raise(py, "ModelError", msg, &[("element", obj(py, element.as_str()))]),
         Error::InvalidInertia { body: name, .. }
         | Error::InvalidJoint { joint: name, .. }
