@@ -113,7 +113,7 @@ pub fn parse_states(file: &str, text: &str) -> Result<Vec<State>> {
         if e.to_string().contains("duplicate key") {
             return located(file, line, "", e.to_string());
         }
-        located(file, line, "", format!("not valid JSON ({e}); {FORMAT} (JSON has no non-finite numbers)"))
+        located(file, line, "", format!("not valid JSON ({e}); {FORMAT} (NaN and Infinity are not valid JSON)"))
     })?;
     let list = match value {
         Json::Array(a) => a,
