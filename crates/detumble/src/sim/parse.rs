@@ -323,7 +323,10 @@ fn check_resolved(
         let r = if origin == default_origin && spans.line(f).is_none() { format!("{r} (a default value)") } else { r };
         located(&origin, line, f, r)
     };
-    check_numbers("", &toml::Value::Table(table.clone()), &mut bad)
+    for (k, v) in table {
+        check_numbers(k, v, &mut bad)?;
+    }
+    Ok(())
 }
 
 /// Locates a validation error (an [`Error::InvalidParameter`] naming a field) with `locate`.
