@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 SECONDS_EACH=${1:-150}
 mkdir -p corpus/scenario corpus/overrides corpus/urdf corpus/states
-cp ../scenarios/*.toml corpus/scenario/
+cp ../crates/detumble/scenarios/*.toml corpus/scenario/
 printf 'duration=10\ncontact.friction.mu=0.2\n' > corpus/overrides/seed1
 printf 'target.omega_deg=[1.0, 20.0, -1.0]\ncontrol.kind="smc"\n' > corpus/overrides/seed2
 cp ../models/*.urdf corpus/urdf/

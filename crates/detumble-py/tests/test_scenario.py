@@ -18,7 +18,7 @@ def test_builtins_load_and_list():
 
 
 def test_from_toml_equals_builtin(root):
-    a = Scenario.from_toml(os.path.join(root, "scenarios", "sim2_smc.toml"))
+    a = Scenario.from_toml(os.path.join(root, "crates", "detumble", "scenarios", "sim2_smc.toml"))
     assert a == Scenario.builtin("sim2_smc")
     assert a.get("control.kind") == "smc"
 

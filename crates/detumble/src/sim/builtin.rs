@@ -1,4 +1,4 @@
-//! The built-in scenarios (the paper's studies), shipped as TOML in `scenarios/`.
+//! The built-in scenarios (the paper's studies), shipped as TOML in `crates/detumble/scenarios/` (inside the crate, so that `cargo package` carries them).
 
 /// A built-in scenario: name, one-line description, TOML text.
 pub struct Builtin {
@@ -15,27 +15,27 @@ pub const BUILTIN: &[Builtin] = &[
     Builtin {
         name: "sim2_ppasmc",
         description: "Simulation 2: PPASMC with the deformable effectors, 900 s",
-        toml: include_str!("../../../../scenarios/sim2_ppasmc.toml"),
+        toml: include_str!("../../scenarios/sim2_ppasmc.toml"),
     },
     Builtin {
         name: "sim2_smc",
         description: "Simulation 2: SMC with the deformable effectors, 900 s",
-        toml: include_str!("../../../../scenarios/sim2_smc.toml"),
+        toml: include_str!("../../scenarios/sim2_smc.toml"),
     },
     Builtin {
         name: "sim2_smc_apparent",
         description: "Simulation 2 variant: SMC with the apparent-inertia estimate (the paper's SMC row), 900 s",
-        toml: include_str!("../../../../scenarios/sim2_smc_apparent.toml"),
+        toml: include_str!("../../scenarios/sim2_smc_apparent.toml"),
     },
     Builtin {
         name: "sim1_deformable",
         description: "Simulation 1: SMC, deformable effectors, 120 s",
-        toml: include_str!("../../../../scenarios/sim1_deformable.toml"),
+        toml: include_str!("../../scenarios/sim1_deformable.toml"),
     },
     Builtin {
         name: "sim1_undeformable",
         description: "Simulation 1: SMC, undeformable effectors (drive locked), 120 s",
-        toml: include_str!("../../../../scenarios/sim1_undeformable.toml"),
+        toml: include_str!("../../scenarios/sim1_undeformable.toml"),
     },
 ];
 
