@@ -8,7 +8,8 @@
 #                                               it, then check BIN against it
 #
 # BIN defaults to target/release/detumble. The cases are the four runs of `detumble paper`
-# (full length) and one 60 s run per integrator. Compared: timeseries.csv and contacts.csv
+# (full length) and one 60 s run per integrator (the sampled ones with the apparent-inertia
+# estimate, which zero-order-hold control needs). Compared: timeseries.csv and contacts.csv
 # where written, and summary.json without its wall-clock fields. Exit status 0 when every file
 # is identical, 1 otherwise (the differing files are listed).
 set -euo pipefail
@@ -27,9 +28,9 @@ cases=(
   "int_linearly_implicit|sim2_ppasmc|integrator=linearly_implicit duration=60"
   "int_rosenbrock2|sim2_ppasmc|integrator=rosenbrock2 duration=60"
   "int_bdf2|sim2_ppasmc|integrator=bdf2 duration=60"
-  "int_rk4|sim2_ppasmc|integrator=rk4 dt=1e-4 duration=60"
-  "int_semi_implicit_euler|sim2_ppasmc|integrator=semi_implicit_euler dt=1e-4 duration=60"
-  "int_rk4_smc|sim2_smc|integrator=rk4 dt=1e-4 duration=60"
+  "int_rk4|sim2_ppasmc|integrator=rk4 control.beta_estimate=apparent duration=60"
+  "int_semi_implicit_euler|sim2_ppasmc|integrator=semi_implicit_euler control.beta_estimate=apparent duration=60"
+  "int_rk4_smc|sim2_smc|integrator=rk4 control.beta_estimate=apparent duration=60"
 )
 
 run_all() { # BIN DIR
