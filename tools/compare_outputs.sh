@@ -10,7 +10,7 @@
 # BIN defaults to target/release/detumble. The cases are the four runs of `detumble paper`
 # (full length) and one 60 s run per integrator (the sampled ones with the apparent-inertia
 # estimate, which zero-order-hold control needs). Compared: timeseries.csv and contacts.csv
-# where written, and summary.json without its wall-clock fields. Exit status 0 when every file
+# where written, and summary.json without its wall-clock, version and folder fields. Exit status 0 when every file
 # is identical, 1 otherwise (the differing files are listed).
 set -euo pipefail
 
@@ -54,7 +54,7 @@ strip_json() { # drop wall-clock and provenance fields, which differ between any
 import json, sys
 def clean(v):
     if isinstance(v, dict):
-        return {k: clean(x) for k, x in v.items() if k not in ("wall_time", "real_time_factor", "git", "detumble_version", "generator")}
+        return {k: clean(x) for k, x in v.items() if k not in ("wall_time", "real_time_factor", "git", "detumble_version", "generator", "folder")}
     if isinstance(v, list):
         return [clean(x) for x in v]
     return v
