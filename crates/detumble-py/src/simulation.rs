@@ -152,7 +152,7 @@ fn arm_field<const N: usize>(arms: &[ArmState], f: impl Fn(&ArmState) -> [f64; N
 fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>>) -> PyResult<Py<PyAny>> {
     let sim = &mut inner.sim;
     let mut rec = Recorder::new(sim);
-    let (name, duration) = (sim.scenario.name.clone(), sim.scenario.duration);
+    let (name, duration) = (sim.scenario().name.clone(), sim.scenario().duration);
     // progress: True prints a line per 10 % on stderr; a callable gets (t, duration) with the GIL
     let printing = progress.is_some_and(|p| p.is_truthy().unwrap_or(false) && !p.is_callable());
     let callback: Option<Py<PyAny>> = progress.filter(|p| p.is_callable()).map(|p| p.clone().unbind());
@@ -195,7 +195,7 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     });
     let wall = t0.elapsed().as_secs_f64();
     if printing && result.is_ok() {
-        eprintln!("{name:<18} 100%  t = {:6.1} s of {duration:.0} s  ({wall:5.1} s elapsed)", sim.t);
+        eprintln!("{name:<18} 100%  t = {:6.1} s of {duration:.0} s  ({wall:5.1} s elapsed)", sim.t());
     }
     if let Some(e) = callback_err.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
@@ -222,14 +222,14 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
         units.set_item(short, unit)?;
     }
     let kw = PyDict::new(py);
-    kw.set_item("name", &sim.scenario.name)?;
+    kw.set_item("name", &sim.scenario().name)?;
     kw.set_item("timeseries", ts)?;
     kw.set_item("units", units)?;
     kw.set_item("summary_json", summary_json)?;
     kw.set_item("status", status)?;
     kw.set_item("error", error)?;
     kw.set_item("wall_time", wall)?;
-    kw.set_item("simulated_time", sim.t)?;
+    kw.set_item("simulated_time", sim.t())?;
     let res = py.import("detumble._result")?.getattr("RunResult")?.call((), Some(&kw))?;
     match result {
         Ok(_) => Ok(res.unbind()),
@@ -271,26 +271,26 @@ impl PySimulation {
     /// Simulated time [s].
     #[getter]
     fn t(&self) -> PyResult<f64> {
-        Ok(self.lock()?.sim.t)
+        Ok(self.lock()?.sim.t())
     }
 
     /// Plant steps taken.
     #[getter]
     fn steps(&self) -> PyResult<u64> {
-        Ok(self.lock()?.sim.steps)
+        Ok(self.lock()?.sim.steps())
     }
 
     /// Plant step [s].
     #[getter]
     fn dt(&self) -> PyResult<f64> {
-        Ok(self.lock()?.sim.scenario.dt)
+        Ok(self.lock()?.sim.scenario().dt)
     }
 
     /// The scenario it runs.
     #[getter]
     fn scenario(&self) -> PyResult<PyScenario> {
         let g = self.lock()?;
-        Ok(PyScenario { inner: g.sim.scenario.clone(), source: g.sim.scenario.name.clone() })
+        Ok(PyScenario { inner: g.sim.scenario().clone(), source: g.sim.scenario().name.clone() })
     }
 
     /// The Python controller in the loop, or None (the built-in one).
@@ -311,15 +311,15 @@ impl PySimulation {
     /// before the current time raises ``ValueError``.
     fn advance_to(&self, py: Python<'_>, t: f64) -> PyResult<()> {
         let mut g = self.lock()?;
-        let dt = g.sim.scenario.dt;
+        let dt = g.sim.scenario().dt;
         let target = (t / dt).round();
-        if !t.is_finite() || target < g.sim.steps as f64 {
+        if !t.is_finite() || target < g.sim.steps() as f64 {
             return Err(PyValueError::new_err(format!(
                 "advance_to({t}): the simulation is at t = {} s and cannot go back (use set_state)",
-                g.sim.t
+                g.sim.t()
             )));
         }
-        let n = target as u64 - g.sim.steps;
+        let n = target as u64 - g.sim.steps();
         step_n(py, &mut g, n)
     }
 
@@ -479,9 +479,9 @@ impl PySimulation {
         match self.inner.try_lock() {
             Ok(g) => format!(
                 "Simulation(scenario={:?}, t={} s, steps={}, controller={})",
-                g.sim.scenario.name,
-                g.sim.t,
-                g.sim.steps,
+                g.sim.scenario().name,
+                g.sim.t(),
+                g.sim.steps(),
                 if g.controller.is_some() { "python" } else { "built-in" }
             ),
             Err(_) => "Simulation(<running>)".into(),

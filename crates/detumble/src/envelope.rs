@@ -9,7 +9,7 @@
 //! face centre "jumps" along the spin axis by roughly `2 rho sin beta` peak to peak.
 
 use crate::dynamics::{forward_kinematics, momentum, Data};
-use crate::integrator::Rk4;
+use crate::dynamics::Rk4;
 use crate::math::{Transform, Vec3};
 use crate::target::Target;
 

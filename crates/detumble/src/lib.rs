@@ -18,7 +18,6 @@ pub mod model;
 pub mod configuration;
 pub mod states;
 pub mod dynamics;
-pub mod integrator;
 pub mod target;
 pub mod robot;
 pub mod contact;

@@ -28,12 +28,12 @@ fn run() -> &'static Run {
         let mut sim = Simulation::new(sc).unwrap();
         let mut rec = Recorder::new(&sim).with_replay(&sim, RATE);
         sim.run(&mut rec, |_| {}).unwrap();
-        let b = sim.robot.model.bodies();
+        let b = sim.robot().model.bodies();
         let shoulder = std::array::from_fn(|a| {
-            let t = b[sim.robot.arms[a].joint_bodies[0]].placement.trans;
+            let t = b[sim.robot().arms[a].joint_bodies[0]].placement.trans;
             [t.x, t.y, t.z]
         });
-        Run { rec, shoulder, r0: sim.robot.effector.r0 }
+        Run { rec, shoulder, r0: sim.robot().effector.r0 }
     })
 }
 

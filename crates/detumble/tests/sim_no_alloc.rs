@@ -49,7 +49,7 @@ fn stepping_and_recording_allocate_nothing() {
         for _ in 0..6000 {
             sim.step().unwrap();
         }
-        assert!(sim.records.iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact after 6 s");
+        assert!(sim.records().iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact after 6 s");
         let before = ALLOCS.load(Ordering::SeqCst);
         for k in 0..500 {
             if k % 10 == 0 {

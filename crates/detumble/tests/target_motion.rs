@@ -1,6 +1,6 @@
 //! The tumbling target (paper Sec. 2.1, Fig. 2, Table 4): the motion envelope of the paper's
 //! isotropic cube against `shared/paper/ANALYSIS.md` 1.1 and 4.1 (and
-//! `results/01_target_motion.txt`), and torque-free propagation with `integrator::Rk4`
+//! `results/01_target_motion.txt`), and torque-free propagation with `dynamics::Rk4`
 //! against closed forms and conservation laws.
 //!
 //! Checks and tolerances:
@@ -19,7 +19,7 @@
 
 use detumble::dynamics::{center_of_mass, forward_kinematics, kinetic_energy, momentum, Data};
 use detumble::envelope::{analyze, propagate};
-use detumble::integrator::Rk4;
+use detumble::dynamics::Rk4;
 use detumble::math::so3::{matrix_to_quat, quat_log};
 use detumble::math::{Mat3, Vec3};
 use detumble::target::{Panel, Target, TargetParams};

@@ -14,6 +14,7 @@ pub mod ppasmc;
 pub mod impedance;
 pub mod jet;
 pub mod reference;
+pub mod base_hold;
 
 pub use boundary::{Boundary, BoundaryFn};
 pub use ppasmc::{Ppasmc, PpasmcGains};

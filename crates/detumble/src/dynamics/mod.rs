@@ -22,6 +22,7 @@ pub mod aba;
 pub mod jacobian;
 pub mod momentum;
 pub mod reduced;
+pub mod rk4;
 
 pub use aba::aba;
 pub use crba::crba;
@@ -32,3 +33,4 @@ pub use kinematics::forward_kinematics;
 pub use momentum::{center_of_mass, kinetic_energy, momentum};
 pub use reduced::{reduced_dynamics, reduced_dynamics_on_kinematics, reduced_forward_dynamics};
 pub use rnea::{rnea, rnea_on_kinematics};
+pub use rk4::Rk4;

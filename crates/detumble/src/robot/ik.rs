@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::math::so3::{matrix_to_quat, quat_log};
 use crate::math::{Mat3, Vec3};
 use crate::model::Model;
+use crate::robot::dual_arm::ArmIndices;
 use nalgebra::{DMatrix, DVector};
 
 /// A pose goal for a point fixed on a body.
@@ -120,4 +121,132 @@ pub fn solve_dls(
         }
     }
     Err(Error::InvalidParameter { field: "ik".into(), reason: format!("did not converge in {max_iter} iterations") })
+}
+
+/// A palm pose goal with its first two time derivatives (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseJet {
+    /// Desired `world_from_palm` rotation.
+    pub rotation: Mat3,
+    /// Its angular velocity [rad/s].
+    pub omega: Vec3,
+    /// Its angular acceleration [rad/s^2].
+    pub alpha: Vec3,
+    /// Desired palm origin [m].
+    pub position: Vec3,
+    /// Its velocity [m/s].
+    pub velocity: Vec3,
+    /// Its acceleration [m/s^2].
+    pub acceleration: Vec3,
+}
+
+/// Preallocated workspace of [`pose_references`] (so that it allocates nothing).
+#[derive(Clone, Debug)]
+pub struct PoseWork {
+    data: Data,
+    q: Vec<f64>,
+    q_tree: Vec<f64>,
+    v_tree: Vec<f64>,
+    jp: DMatrix<f64>,
+    jb: DMatrix<f64>,
+    zeros: Vec<f64>,
+}
+
+impl PoseWork {
+    /// A workspace for `model`.
+    pub fn new(model: &Model) -> Self {
+        PoseWork {
+            data: Data::new(model),
+            q: vec![0.0; model.reduction().nq()],
+            q_tree: vec![0.0; model.nq()],
+            v_tree: vec![0.0; model.nv()],
+            jp: DMatrix::zeros(3, model.nv()),
+            jb: DMatrix::zeros(6, model.nv()),
+            zeros: vec![0.0; model.nv()],
+        }
+    }
+}
+
+/// Resolved-rate references of the seven arm joints of `arm` for a palm pose goal at the
+/// reduced configuration `q`: a few damped Gauss-Newton iterations refine the previous
+/// references `q_ref` [rad] (warm start), then `q_dot = A^-1 J^T W x_dot` and
+/// `q_ddot = A^-1 J^T W (x_ddot - Jdot q_dot)` with `A = J^T W J + lambda^2 1`,
+/// `W = diag(1, 1, 1, w^2, w^2, w^2)` (position first; the planar default arm cannot meet every
+/// 6-D goal exactly). Returns `(q, q_dot, q_ddot)` per joint [rad, rad/s, rad/s^2].
+pub fn pose_references(
+    model: &Model,
+    arm: &ArmIndices,
+    q: &[f64],
+    q_ref: &mut [f64; 7],
+    goal: &PoseJet,
+    w: &mut PoseWork,
+) -> [(f64, f64, f64); 7] {
+    use nalgebra::{SMatrix, SVector};
+    const LAMBDA2: f64 = 1e-8;
+    const W2: f64 = 1.0;
+    let idx = arm;
+    let red = model.reduction();
+    let cols: [usize; 7] = std::array::from_fn(|k| model.v_index(idx.joint_bodies[k]));
+    w.q.copy_from_slice(q);
+    let mut a = SMatrix::<f64, 7, 7>::zeros();
+    let build = |w: &mut PoseWork, a: &mut SMatrix<f64, 7, 7>| {
+        point_jacobian(model, &w.data, idx.palm, &Vec3::zeros(), &mut w.jp);
+        body_jacobian(model, &w.data, idx.palm, Frame::World, &mut w.jb);
+        for i in 0..7 {
+            for j in 0..7 {
+                let (ci, cj) = (cols[i], cols[j]);
+                let mut s = 0.0;
+                for r in 0..3 {
+                    s += w.jp[(r, ci)] * w.jp[(r, cj)] + W2 * w.jb[(r, ci)] * w.jb[(r, cj)];
+                }
+                a[(i, j)] = s + if i == j { LAMBDA2 } else { 0.0 };
+            }
+        }
+    };
+    let rhs = |w: &PoseWork, lin: &Vec3, ang: &Vec3| -> SVector<f64, 7> {
+        SVector::<f64, 7>::from_fn(|i, _| {
+            let c = cols[i];
+            (0..3).map(|r| w.jp[(r, c)] * lin[r] + W2 * w.jb[(r, c)] * ang[r]).sum()
+        })
+    };
+    for _ in 0..3 {
+        for k in 0..7 {
+            w.q[idx.coords[k]] = q_ref[k];
+        }
+        red.expand_q(&w.q, &mut w.q_tree);
+        forward_kinematics(model, &mut w.data, &w.q_tree, None, None);
+        let pose = w.data.world_from_body[idx.palm];
+        let e_p = goal.position - pose.trans;
+        let e_r = quat_log(&matrix_to_quat(&(goal.rotation * pose.rot.transpose())));
+        build(w, &mut a);
+        let Some(ch) = a.cholesky() else { break };
+        let dq = ch.solve(&rhs(w, &e_p, &e_r));
+        for k in 0..7 {
+            q_ref[k] += dq[k];
+        }
+        if dq.amax() < 1e-12 {
+            break;
+        }
+    }
+    // rates at the refined references
+    for k in 0..7 {
+        w.q[idx.coords[k]] = q_ref[k];
+    }
+    red.expand_q(&w.q, &mut w.q_tree);
+    forward_kinematics(model, &mut w.data, &w.q_tree, None, None);
+    build(w, &mut a);
+    let Some(ch) = a.cholesky() else { return std::array::from_fn(|k| (q_ref[k], 0.0, 0.0)) };
+    let qd = ch.solve(&rhs(w, &goal.velocity, &goal.omega));
+    // Jdot qdot: the palm's acceleration at zero joint accelerations
+    w.v_tree.iter_mut().for_each(|x| *x = 0.0);
+    for k in 0..7 {
+        w.v_tree[cols[k]] = qd[k];
+    }
+    forward_kinematics(model, &mut w.data, &w.q_tree, Some(&w.v_tree), Some(&w.zeros));
+    let x = w.data.world_from_body[idx.palm];
+    let (vb, ab) = (w.data.v[idx.palm], w.data.a[idx.palm]);
+    let bias_ang = x.rot * ab.ang;
+    let bias_lin = x.rot * (ab.lin + vb.ang.cross(&vb.lin));
+    let qdd = ch.solve(&rhs(w, &(goal.acceleration - bias_lin), &(goal.alpha - bias_ang)));
+    std::array::from_fn(|k| (q_ref[k], qd[k], qdd[k]))
 }

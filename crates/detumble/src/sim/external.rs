@@ -8,7 +8,9 @@
 //! sampled integrators (`rk4`, `semi_implicit_euler`) have a control period, so only they
 //! accept one.
 
-use super::{SimError, Simulation};
+use super::arm::ArmControl;
+use super::{Control, Plant, Setup, SimError, Simulation};
+use crate::contact::ContactRecord;
 use crate::error::{Error, Result};
 
 /// What a controller sees at a control update, per arm `a` (0: the arm at +y, 1: at -y) and
@@ -83,81 +85,90 @@ impl Simulation {
     /// Puts `controller` in the loop in place of the built-in one (`None`: back to the
     /// built-in). Needs a sampled integrator (`rk4` or `semi_implicit_euler`).
     pub fn set_external_controller(&mut self, controller: Option<Box<dyn ExternalController>>) -> Result<()> {
-        if controller.is_some() && self.scenario.integrator.is_continuous() {
+        if controller.is_some() && self.setup.scenario.integrator.is_continuous() {
             return Err(Error::InvalidParameter {
                 field: "integrator".into(),
                 reason: format!(
                     "an external controller runs at the control rate with a zero-order hold, which needs a \
                      sampled integrator (rk4 or semi_implicit_euler), not {:?}",
-                    self.scenario.integrator
+                    self.setup.scenario.integrator
                 ),
             });
         }
-        self.external = controller;
+        self.ctl.external = controller;
         Ok(())
     }
 
     /// Whether an external controller is in the loop.
     pub fn has_external_controller(&self) -> bool {
-        self.external.is_some()
+        self.ctl.external.is_some()
     }
 
     /// The observation of the last control update (refilled at every update while an external
     /// controller is in the loop; filled on demand by [`Simulation::observe_now`]).
     pub fn observation(&self) -> &Observation {
-        &self.observation
-    }
-
-    /// Fills the observation from the current state, contact records and references.
-    pub(super) fn fill_observation(&mut self) {
-        let o = &mut self.observation;
-        o.t = self.t;
-        for (a, (arm, idx)) in self.arms.iter().zip(&self.robot.arms).enumerate() {
-            for k in 0..8 {
-                let (r, rd, rdd) = arm.reference[k];
-                let (x, xd) = (self.q[idx.coords[k]], self.v[idx.dofs[k]]);
-                o.q[a][k] = x;
-                o.v[a][k] = xd;
-                o.reference[a][k] = [r, rd, rdd];
-                // as the built-in controllers get them (`control_law`)
-                o.error[a][k] = r - x;
-                o.error_rate[a][k] = rd - xd;
-                o.beta[a][k] = arm.beta[k];
-            }
-            o.force_filtered[a] = arm.force_filtered;
-        }
-        for (k, rec) in self.records.iter().enumerate() {
-            let f = rec.force_on_tip();
-            o.tip_force[k] = [f.x, f.y, f.z];
-            o.tip_normal_force[k] = rec.normal_force;
-            o.tip_in_contact[k] = rec.in_contact;
-        }
-        o.target_q = self.qt;
-        o.target_v = self.vt;
-        o.base_q.copy_from_slice(&self.q[..7]);
-        o.base_v.copy_from_slice(&self.v[..6]);
+        &self.ctl.observation
     }
 
     /// Fills [`Simulation::observation`] from the current state (the contact records and
     /// references of the last evaluation) and returns it.
     pub fn observe_now(&mut self) -> &Observation {
-        self.fill_observation();
-        &self.observation
+        let c = &mut self.ctl;
+        fill_observation(&mut c.observation, &c.arms, &self.setup, &self.plant, &self.contacts.records);
+        &c.observation
     }
+}
 
-    /// At a control update with an external controller: the observation, the controller's
-    /// commands into the held commands. Without one: nothing.
-    pub(super) fn external_update(&mut self) -> std::result::Result<(), SimError> {
-        // taken out of its slot while it runs, so that it can read `self.observation`
-        let Some(mut ext) = self.external.take() else { return Ok(()) };
-        self.fill_observation();
-        let mut out = [[0.0; 8]; 2];
-        let r = ext.command(&self.observation, &mut out);
-        self.external = Some(ext);
-        r.map_err(|message| SimError::Controller { t: self.t, message })?;
-        for (arm, cmd) in self.arms.iter_mut().zip(&out) {
-            arm.command = *cmd;
+/// Fills `obs` from the state `plant`, the contact `records` and the arms' references.
+pub(crate) fn fill_observation(
+    obs: &mut Observation,
+    arms: &[ArmControl],
+    setup: &Setup,
+    plant: &Plant,
+    records: &[ContactRecord],
+) {
+    let o = obs;
+    o.t = plant.t;
+    for (a, (arm, idx)) in arms.iter().zip(&setup.robot.arms).enumerate() {
+        for k in 0..8 {
+            let (r, rd, rdd) = arm.reference[k];
+            let (x, xd) = (plant.q[idx.coords[k]], plant.v[idx.dofs[k]]);
+            o.q[a][k] = x;
+            o.v[a][k] = xd;
+            o.reference[a][k] = [r, rd, rdd];
+            // as the built-in controllers get them (`control_law`)
+            o.error[a][k] = r - x;
+            o.error_rate[a][k] = rd - xd;
+            o.beta[a][k] = arm.beta[k];
         }
-        Ok(())
+        o.force_filtered[a] = arm.force_filtered;
     }
+    for (k, rec) in records.iter().enumerate() {
+        let f = rec.force_on_tip();
+        o.tip_force[k] = [f.x, f.y, f.z];
+        o.tip_normal_force[k] = rec.normal_force;
+        o.tip_in_contact[k] = rec.in_contact;
+    }
+    o.target_q = plant.qt;
+    o.target_v = plant.vt;
+    o.base_q.copy_from_slice(&plant.q[..7]);
+    o.base_v.copy_from_slice(&plant.v[..6]);
+}
+
+/// At a control update with an external controller: the observation, the controller's
+/// commands into the held commands. Without one: nothing.
+pub(crate) fn external_update(
+    ctl: &mut Control,
+    setup: &Setup,
+    plant: &Plant,
+    records: &[ContactRecord],
+) -> std::result::Result<(), SimError> {
+    let Some(ext) = ctl.external.as_mut() else { return Ok(()) };
+    fill_observation(&mut ctl.observation, &ctl.arms, setup, plant, records);
+    let mut out = [[0.0; 8]; 2];
+    ext.command(&ctl.observation, &mut out).map_err(|message| SimError::Controller { t: plant.t, message })?;
+    for (arm, cmd) in ctl.arms.iter_mut().zip(&out) {
+        arm.command = *cmd;
+    }
+    Ok(())
 }

@@ -107,7 +107,7 @@ pub fn run_to_folder_with(
         status: status.into(),
         error,
         wall_time: wall,
-        simulated_time: sim.t,
+        simulated_time: sim.t(),
         summary,
         folder: folder.final_path().to_path_buf(),
     };

@@ -58,7 +58,7 @@ impl Recorder {
             }
             names.push(format!("arm{arm}_clamp_events [-]"));
         }
-        let n_tips = sim.contact.tips.len();
+        let n_tips = sim.contact().tips.len();
         for k in 1..=n_tips {
             names.push(format!("tip{k}_gap [m]"));
             names.push(format!("tip{k}_Fn [N]"));
@@ -67,7 +67,7 @@ impl Recorder {
         }
         let n = names.len();
         // preallocate for the whole run so recording does not allocate while it runs
-        let samples = (sim.scenario.duration / sim.scenario.record_dt).ceil() as usize + 2;
+        let samples = (sim.scenario().duration / sim.scenario().record_dt).ceil() as usize + 2;
         Recorder {
             names,
             columns: (0..n).map(|_| Vec::with_capacity(samples)).collect(),
@@ -116,40 +116,38 @@ impl Recorder {
     pub fn push(&mut self, sim: &Simulation) {
         let r = &mut self.row;
         r.clear();
-        r.push(sim.t);
+        r.push(sim.t());
         let w = sim.target_omega_world();
         r.extend(w.iter().map(|x| x.to_degrees()));
-        r.extend_from_slice(&sim.qt[..3]);
-        let f = sim.target_wrench;
+        r.extend_from_slice(&sim.target_q()[..3]);
+        let f = sim.target_wrench();
         r.extend_from_slice(f.lin.as_slice());
         // torque about the target's centre of mass
         let td = sim.target_data();
-        let com = td.world_from_body[0].act_point(&sim.target.inertia().com());
+        let com = td.world_from_body[0].act_point(&sim.target().inertia().com());
         let torque = f.ang - com.cross(&f.lin);
         r.extend_from_slice(torque.as_slice());
-        let rq = crate::math::so3::quat_to_matrix(&sim.q[3..7]);
+        let rq = crate::math::so3::quat_to_matrix(&sim.q()[3..7]);
         r.push(((rq.trace() - 1.0) * 0.5).clamp(-1.0, 1.0).acos());
-        r.extend_from_slice(&sim.q[..3]);
+        r.extend_from_slice(&sim.q()[..3]);
         for arm in 0..2 {
             r.extend_from_slice(sim.errors(arm));
             r.extend_from_slice(sim.commands(arm));
-            r.push(sim.q[sim.robot.arms[arm].coords[7]]);
+            r.push(sim.q()[sim.robot().arms[arm].coords[7]]);
             r.push(sim.references(arm)[7].0);
             let (dx, fp) = sim.impedance(arm);
             r.push(fp);
             r.push(dx);
-            let fnv: Vec3 = sim.records[3 * arm..3 * arm + 3].iter().map(|c| c.normal * c.normal_force).sum();
+            let fnv: Vec3 = sim.records()[3 * arm..3 * arm + 3].iter().map(|c| c.normal * c.normal_force).sum();
             r.extend_from_slice(fnv.as_slice());
             r.push(sim.controller(arm).clamp_events() as f64);
         }
-        let wt = td.world_from_body[0];
-        let rd = sim.robot_data();
-        for (k, (c, tip)) in sim.records.iter().zip(&sim.contact.tips).enumerate() {
+                let rd = sim.robot_data();
+        for (k, (c, tip)) in sim.records().iter().zip(&sim.contact().tips).enumerate() {
             r.push(c.gap);
             r.push(c.normal_force);
             r.push(c.friction_force.norm());
-            let s = if k < 3 { 1.0 } else { -1.0 };
-            let face_center = wt.act_point(&Vec3::new(0.0, s * sim.target.half_size.y, 0.0));
+            let face_center = sim.face_center(k / 3);
             let p = rd.world_from_body[tip.body].act_point(&tip.center_body);
             r.push((p - face_center).norm());
         }

@@ -148,7 +148,7 @@ impl Replay {
     /// A replay of `sim` at `rate` [Hz], preallocated for the scenario's whole duration.
     pub fn new(sim: &Simulation, rate: f64) -> Self {
         let rate = if rate.is_finite() && rate > 0.0 { rate } else { 20.0 };
-        let model = &sim.robot.model;
+        let model = &sim.robot().model;
         let bodies = model.bodies();
         let children = |i: usize| -> Vec<[f64; 3]> {
             bodies
@@ -162,8 +162,8 @@ impl Replay {
         let mut hands = Vec::new();
         let mut hand_bodies = Vec::new();
         let mut hand_coord = Vec::new();
-        let eff = &sim.robot.effector;
-        for arm in &sim.robot.arms {
+        let eff = &sim.robot().effector;
+        for arm in &sim.robot().arms {
             for &b in &arm.joint_bodies[..4] {
                 scene_bodies.push(SceneBody { name: bodies[b].name.clone(), kind: "link", segments: children(b) });
                 body_index.push(b);
@@ -178,7 +178,7 @@ impl Replay {
                         crate::model::Joint::Revolute { axis } => arr(&axis),
                         _ => [0.0, 0.0, 1.0],
                     };
-                    let tip = sim.contact.tips.iter().find(|t| t.body == f).map(|t| arr(&t.center_body)).unwrap_or([
+                    let tip = sim.contact().tips.iter().find(|t| t.body == f).map(|t| arr(&t.center_body)).unwrap_or([
                         eff.finger_length,
                         0.0,
                         0.0,
@@ -210,15 +210,15 @@ impl Replay {
             });
             hand_coord.push(arm.coords[7]);
         }
-        let h = sim.target.half_size;
+        let h = sim.target().half_size;
         let target = SceneTarget {
             half: arr(&h),
-            panels: sim.target.panel_boxes.iter().map(|(c, hh)| (arr(c), arr(hh))).collect(),
+            panels: sim.target().panel_boxes.iter().map(|(c, hh)| (arr(c), arr(hh))).collect(),
             marker: [h.x, h.y, h.z],
             contact_faces: vec![[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]],
         };
-        let tips = sim.contact.tips.len();
-        let scene = Scene { base_size: sim.robot.params.base.size, bodies: scene_bodies, hands, target, tips };
+        let tips = sim.contact().tips.len();
+        let scene = Scene { base_size: sim.robot().params.base.size, bodies: scene_bodies, hands, target, tips };
         let bodies_at = 1 + 3 + POSE_LEN;
         let hands_at = bodies_at + POSE_LEN * body_index.len();
         let tips_at = hands_at + HAND_LEN * hand_coord.len();
@@ -231,7 +231,7 @@ impl Replay {
             hands: hands_at,
             tips: tips_at,
         };
-        let frames = (sim.scenario.duration * rate).ceil() as usize + 2;
+        let frames = (sim.scenario().duration * rate).ceil() as usize + 2;
         Replay {
             rate,
             scene,
@@ -265,18 +265,18 @@ impl Replay {
     /// the period) and the buffer has room; allocates nothing.
     pub fn push(&mut self, sim: &Simulation) {
         let period = 1.0 / self.rate;
-        if sim.t < (self.due as f64 - 1e-6) * period {
+        if sim.t() < (self.due as f64 - 1e-6) * period {
             return;
         }
         if self.data.len() + self.layout.frame_len > self.data.capacity() {
             return;
         }
         // the next frame is due one period after this one, whatever the record spacing
-        self.due = (sim.t / period + 1e-6).floor() as usize + 1;
+        self.due = (sim.t() / period + 1e-6).floor() as usize + 1;
         self.frames += 1;
         let d = &mut self.data;
         let start = d.len();
-        d.push(sim.t as f32);
+        d.push(sim.t() as f32);
         d.extend(sim.target_omega_world().iter().map(|x| *x as f32));
         let pose = |d: &mut Vec<f32>, t: &Transform| {
             d.extend(t.trans.iter().map(|x| *x as f32));
@@ -288,7 +288,7 @@ impl Replay {
             pose(d, &rd.world_from_body[b]);
         }
         for (hand, &coord) in self.hands.iter().zip(&self.hand_coord) {
-            d.push(sim.q[coord] as f32);
+            d.push(sim.q()[coord] as f32);
             // the hinge angle from the fingers' world poses: (palm * placement)^T * finger is
             // the rotation by theta about the hinge axis a, sin theta = a . vee(R - R^T) / 2
             let palm = &rd.world_from_body[hand.palm];
@@ -299,7 +299,7 @@ impl Replay {
                 d.push(theta as f32);
             }
         }
-        for c in &sim.records {
+        for c in sim.records() {
             let f = -c.force_on_tip();
             d.extend(f.iter().map(|x| *x as f32));
             d.push(c.normal_force as f32);

@@ -64,13 +64,14 @@ impl Simulation {
     /// The current state (a copy).
     pub fn state(&self) -> SimState {
         SimState {
-            t: self.t,
-            steps: self.steps,
-            q: self.q.clone(),
-            v: self.v.clone(),
-            qt: self.qt,
-            vt: self.vt,
+            t: self.plant.t,
+            steps: self.plant.steps,
+            q: self.plant.q.clone(),
+            v: self.plant.v.clone(),
+            qt: self.plant.qt,
+            vt: self.plant.vt,
             arms: self
+                .ctl
                 .arms
                 .iter()
                 .map(|a| {
@@ -89,8 +90,8 @@ impl Simulation {
                     }
                 })
                 .collect(),
-            memory: self.memory.clone(),
-            contact_mask: self.contact_mask,
+            memory: self.plant.memory.clone(),
+            contact_mask: self.plant.contact_mask,
         }
     }
 
@@ -98,18 +99,18 @@ impl Simulation {
     /// multistep history. Checks every length and that every number is finite; on error the
     /// simulation is unchanged. The time is `steps * dt`; `t` must agree with it to 1e-9 s.
     pub fn set_state(&mut self, s: &SimState) -> Result<()> {
-        check_vector("state.q", &s.q, self.q.len())?;
-        check_vector("state.v", &s.v, self.v.len())?;
+        check_vector("state.q", &s.q, self.plant.q.len())?;
+        check_vector("state.v", &s.v, self.plant.v.len())?;
         check_vector("state.target_q", &s.qt, 7)?;
         check_vector("state.target_v", &s.vt, 6)?;
-        if s.arms.len() != self.arms.len() {
+        if s.arms.len() != self.ctl.arms.len() {
             return Err(Error::DimensionMismatch {
                 quantity: "state.arms".into(),
-                expected: self.arms.len(),
+                expected: self.ctl.arms.len(),
                 found: s.arms.len(),
             });
         }
-        let n_tips = self.memory.impact_speed.len();
+        let n_tips = self.plant.memory.impact_speed.len();
         let m = &s.memory;
         for (what, len) in [
             ("impact_speed", m.impact_speed.len()),
@@ -129,7 +130,7 @@ impl Simulation {
         let flat = |v: &[crate::math::Vec3]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<f64>>();
         check_vector("state.contact.deflection", &flat(&m.deflection), 3 * n_tips)?;
         check_vector("state.contact.deflection_rate", &flat(&m.deflection_rate), 3 * n_tips)?;
-        for (k, (a, arm)) in s.arms.iter().zip(&self.arms).enumerate() {
+        for (k, (a, arm)) in s.arms.iter().zip(&self.ctl.arms).enumerate() {
             let p = |f: &str| format!("state.arms[{k}].{f}");
             check_vector(&p("controller"), &a.controller, arm.controller.internal_len())?;
             check_vector(&p("impedance"), &a.impedance, 3)?;
@@ -139,7 +140,7 @@ impl Simulation {
             check_vector(&p("error"), &a.error, 8)?;
             check_vector(&p("full_ref"), &a.full_ref, 7)?;
         }
-        let dt = self.scenario.dt;
+        let dt = self.setup.scenario.dt;
         let t = s.steps as f64 * dt;
         let off = (s.t - t).abs();
         if off.is_nan() || off > 1e-9 {
@@ -148,13 +149,13 @@ impl Simulation {
                 reason: format!("t = {} s does not match steps * dt = {} * {} s = {t} s", s.t, s.steps, dt),
             });
         }
-        self.t = t;
-        self.steps = s.steps;
-        self.q.copy_from_slice(&s.q);
-        self.v.copy_from_slice(&s.v);
-        self.qt = s.qt;
-        self.vt = s.vt;
-        for (arm, a) in self.arms.iter_mut().zip(&s.arms) {
+        self.plant.t = t;
+        self.plant.steps = s.steps;
+        self.plant.q.copy_from_slice(&s.q);
+        self.plant.v.copy_from_slice(&s.v);
+        self.plant.qt = s.qt;
+        self.plant.vt = s.vt;
+        for (arm, a) in self.ctl.arms.iter_mut().zip(&s.arms) {
             arm.impedance.dx = a.impedance[0];
             arm.impedance.dx_dot = a.impedance[1];
             arm.impedance.dx_ddot = a.impedance[2];
@@ -167,9 +168,9 @@ impl Simulation {
             arm.error = a.error;
             arm.full_ref = a.full_ref;
         }
-        self.memory.clone_from(&s.memory);
-        self.contact_mask = s.contact_mask;
-        self.history = false;
+        self.plant.memory.clone_from(&s.memory);
+        self.plant.contact_mask = s.contact_mask;
+        self.integrator.restart();
         Ok(())
     }
 }

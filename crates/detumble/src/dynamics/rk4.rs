@@ -5,11 +5,11 @@
 //! renormalization moves `q` by O(dt^5)).
 
 use crate::configuration::{configuration_rate, normalize};
-use crate::dynamics::{aba, Data};
+use super::{aba, Data};
 use crate::math::Force;
 use crate::model::Model;
 
-/// Preallocated stage storage for [`rk4_step`].
+/// Preallocated stage storage for [`Rk4::step`].
 #[derive(Clone, Debug)]
 pub struct Rk4 {
     kq: [Vec<f64>; 4],

@@ -1,0 +1,113 @@
+//! The W-methods' shared linear stage (ROS2 and BDF2): the controllers' feedback slopes as
+//! the approximate Jacobian, `W = M + c D + c^2 (K + b_z + c a_z)` factored, and one stage
+//! solve with the integral states' correction.
+
+use super::super::arm::ArmControl;
+use super::super::SimError;
+use crate::dynamics::cholesky::{ltdl_in_place, ltdl_solve_in_place};
+use crate::model::DofTree;
+use crate::robot::dual_arm::ArmIndices;
+use nalgebra::DMatrix;
+
+/// Slopes, the factored `W` and the arms' internal states at the step start with their rates.
+pub(crate) struct WStage {
+    /// The factor of `W`.
+    w_factor: DMatrix<f64>,
+    /// Per DOF: `K = dQ/de` [N m/rad; N/m].
+    slope_k: Vec<f64>,
+    /// Per DOF: `D = dQ/de_dot` [N m s/rad; N s/m].
+    slope_d: Vec<f64>,
+    /// Per DOF: the integral state's slope `dz_dot/dq`.
+    slope_za: Vec<f64>,
+    /// Per DOF: the integral state's slope `dz_dot/dv`.
+    slope_zb: Vec<f64>,
+    /// Per DOF: its integral state as `(arm, internal index)`.
+    pub(crate) z_index: Vec<Option<(usize, usize)>>,
+    /// Per DOF: the integral state's right-hand side, then its stage increment.
+    pub(crate) z_rhs: Vec<f64>,
+    /// Per arm: internal states at the step start (`[dx, dx_dot, force_filtered, controller...]`).
+    pub(crate) x_start: Vec<Vec<f64>>,
+    /// Per arm: their stage-1 rates.
+    pub(crate) rate1: Vec<Vec<f64>>,
+    /// Per arm: their stage-2 rates (BDF2: the implicit integral states).
+    pub(crate) rate2: Vec<Vec<f64>>,
+    /// Per arm: scratch of the internal states' length.
+    pub(crate) scratch: Vec<Vec<f64>>,
+}
+
+/// Per-arm buffers of each arm's internal-state length.
+pub(crate) fn per_arm(arms: &[ArmControl]) -> Vec<Vec<f64>> {
+    arms.iter().map(|a| vec![0.0; a.internal_len()]).collect()
+}
+
+impl WStage {
+    /// Buffers for `nv` reduced DOFs and the arms' internal states.
+    pub(crate) fn new(nv: usize, arms: &[ArmControl]) -> Self {
+        WStage {
+            w_factor: DMatrix::zeros(nv, nv),
+            slope_k: vec![0.0; nv],
+            slope_d: vec![0.0; nv],
+            slope_za: vec![0.0; nv],
+            slope_zb: vec![0.0; nv],
+            z_index: vec![None; nv],
+            z_rhs: vec![0.0; nv],
+            x_start: per_arm(arms),
+            rate1: per_arm(arms),
+            rate2: per_arm(arms),
+            scratch: per_arm(arms),
+        }
+    }
+
+    /// After a continuous control evaluation: the controllers' slope diagonals `K`, `D` and
+    /// integral slopes per DOF, and per arm the internal states (into `x_start`) and their
+    /// rates (into `rate1`).
+    pub(crate) fn gather_slopes(&mut self, arms: &[ArmControl], indices: &[ArmIndices]) {
+        self.slope_k.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_d.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_za.iter_mut().for_each(|x| *x = 0.0);
+        self.slope_zb.iter_mut().for_each(|x| *x = 0.0);
+        self.z_index.iter_mut().for_each(|x| *x = None);
+        for (a, (arm, idx)) in arms.iter().zip(indices).enumerate() {
+            for k in 0..8 {
+                let d = idx.dofs[k];
+                self.slope_k[d] = arm.slope_e[k];
+                self.slope_d[d] = arm.slope_edot[k];
+                // e = x_r - x: dz_dot/dq = -dz_dot/de
+                if let Some((iz, ze, zed)) = arm.controller.integral_feedback(k) {
+                    self.slope_za[d] = -ze;
+                    self.slope_zb[d] = -zed;
+                    self.z_index[d] = Some((a, 3 + iz));
+                }
+            }
+            arm.internal_state(&mut self.x_start[a]);
+            arm.internal_rate(&mut self.rate1[a]);
+        }
+    }
+
+    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)` (`m`: the reduced mass matrix; `t`: the
+    /// time for errors [s]).
+    pub(crate) fn factor_w(&mut self, m: &DMatrix<f64>, c: f64, t: f64, tree: &DofTree) -> Result<(), SimError> {
+        self.w_factor.copy_from(m);
+        for d in 0..self.slope_k.len() {
+            let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
+            self.w_factor[(d, d)] += c * self.slope_d[d] + c * c * (self.slope_k[d] + zb + c * za);
+        }
+        ltdl_in_place(&mut self.w_factor, tree).map_err(|source| SimError::Dynamics { t, source })
+    }
+
+    /// One stage of the linear system with coefficient `c`. On entry `kv` holds `M r_v`, `kq`
+    /// holds `r_q` and `z_rhs` the integral states' `r_z` (0 for DOFs without one); on exit
+    /// they hold `k_v` from `W k_v = M r_v - c (K + c a_z) r_q - c r_z`, `k_q = r_q + c k_v` and
+    /// `k_z = r_z + c (a_z k_q + b_z k_v)`.
+    pub(crate) fn solve_w(&mut self, c: f64, kv: &mut [f64], kq: &mut [f64], tree: &DofTree) {
+        let nv = kv.len();
+        for d in 0..nv {
+            kv[d] = kv[d] - c * (self.slope_k[d] + c * self.slope_za[d]) * kq[d] - c * self.z_rhs[d];
+        }
+        ltdl_solve_in_place(&self.w_factor, tree, kv);
+        for d in 0..nv {
+            kq[d] += c * kv[d];
+            self.z_rhs[d] += c * (self.slope_za[d] * kq[d] + self.slope_zb[d] * kv[d]);
+        }
+    }
+}
