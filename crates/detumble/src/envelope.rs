@@ -8,8 +8,7 @@
 //! sin^2 beta cos(|omega| t)` (so at most `2 beta`), and a face point at distance `rho` from the
 //! face centre "jumps" along the spin axis by roughly `2 rho sin beta` peak to peak.
 
-use crate::dynamics::{forward_kinematics, momentum, Data};
-use crate::dynamics::Rk4;
+use crate::dynamics::{forward_kinematics, momentum, Data, Rk4};
 use crate::math::{Transform, Vec3};
 use crate::target::Target;
 

@@ -56,8 +56,8 @@ use detumble::configuration::{configuration_rate, normalize};
 use detumble::contact::{
     detect, ContactMemory, ContactModel, ContactParams, ContactRecord, FrictionLaw, NormalLaw, TargetBox, Tip,
 };
-use detumble::dynamics::{aba, forward_kinematics, Data};
 use detumble::dynamics::Rk4;
+use detumble::dynamics::{aba, forward_kinematics, Data};
 use detumble::math::so3::{axis_angle, quat_to_matrix};
 use detumble::math::{Force, Mat3, Motion, SpatialInertia, Transform, Vec3};
 use detumble::model::random::Rng;

@@ -70,7 +70,7 @@ fn state_round_trips_and_restored_runs_are_identical() {
             let mut touched = false;
             for _ in 0..3000 {
                 a.step().unwrap();
-                touched |= a.records.iter().any(|r| r.in_contact);
+                touched |= a.records().iter().any(|r| r.in_contact);
             }
             assert!(touched, "{integrator:?} {kind:?}: no contact by 3 s");
             let s = a.state();
@@ -163,7 +163,7 @@ fn an_external_smc_reproduces_the_built_in_one() {
             assert_eq!(bits(ca), bits(cb), "{integrator:?}: channel {}", ra.names[k]);
         }
         let last = ext.observation().t;
-        assert!((last - (ext.t - 2e-3)).abs() < 1e-12, "last update at {last} s, one control period before the end");
+        assert!((last - (ext.t() - 2e-3)).abs() < 1e-12, "last update at {last} s, one control period before the end");
     }
 }
 

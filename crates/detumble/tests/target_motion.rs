@@ -17,9 +17,9 @@
 //!   300 s; `H` about the centre of mass, `P` and the energy to 1e-9 relative over 900 s; the
 //!   centre of mass on its straight line to 1e-8 m.
 
+use detumble::dynamics::Rk4;
 use detumble::dynamics::{center_of_mass, forward_kinematics, kinetic_energy, momentum, Data};
 use detumble::envelope::{analyze, propagate};
-use detumble::dynamics::Rk4;
 use detumble::math::so3::{matrix_to_quat, quat_log};
 use detumble::math::{Mat3, Vec3};
 use detumble::target::{Panel, Target, TargetParams};

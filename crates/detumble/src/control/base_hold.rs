@@ -84,7 +84,13 @@ mod tests {
     fn at_the_reference_the_wrench_is_zero() {
         let h = hold(false);
         let mut tau = [1.0; 8];
-        h.wrench(&pose(h.position, &Mat3::identity()), &[0.0; 6], &[0.0, 0.0, 3.0, 1.0, 0.0, 0.0, 0.0], &[0.0; 6], &mut tau);
+        h.wrench(
+            &pose(h.position, &Mat3::identity()),
+            &[0.0; 6],
+            &[0.0, 0.0, 3.0, 1.0, 0.0, 0.0, 0.0],
+            &[0.0; 6],
+            &mut tau,
+        );
         assert_eq!(&tau[..6], &[0.0; 6]);
         // only the base's six entries are written
         assert_eq!(&tau[6..], &[1.0, 1.0]);
@@ -119,7 +125,13 @@ mod tests {
         let qt = [0.0, 0.3, 3.0, 1.0, 0.0, 0.0, 0.0];
         let vt = [0.0, 0.0, 0.0, 0.0, 0.1, 0.0];
         let mut tau = [0.0; 6];
-        h.wrench(&pose(h.position + Vec3::new(0.0, 0.3, 0.0), &Mat3::identity()), &[0.0, 0.0, 0.0, 0.0, 0.1, 0.0], &qt, &vt, &mut tau);
+        h.wrench(
+            &pose(h.position + Vec3::new(0.0, 0.3, 0.0), &Mat3::identity()),
+            &[0.0, 0.0, 0.0, 0.0, 0.1, 0.0],
+            &qt,
+            &vt,
+            &mut tau,
+        );
         assert!(tau.iter().all(|x| x.abs() < 1e-12), "{tau:?}");
         // standing still while the target moves: a damping force along +y
         h.wrench(&pose(h.position + Vec3::new(0.0, 0.3, 0.0), &Mat3::identity()), &[0.0; 6], &qt, &vt, &mut tau);

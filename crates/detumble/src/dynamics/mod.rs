@@ -32,5 +32,5 @@ pub use jacobian::{body_jacobian, point_jacobian, Frame};
 pub use kinematics::forward_kinematics;
 pub use momentum::{center_of_mass, kinetic_energy, momentum};
 pub use reduced::{reduced_dynamics, reduced_dynamics_on_kinematics, reduced_forward_dynamics};
-pub use rnea::{rnea, rnea_on_kinematics};
 pub use rk4::Rk4;
+pub use rnea::{rnea, rnea_on_kinematics};

@@ -4,8 +4,8 @@
 //! integrate in R^4 and are renormalized once per step, which keeps fourth order (the
 //! renormalization moves `q` by O(dt^5)).
 
-use crate::configuration::{configuration_rate, normalize};
 use super::{aba, Data};
+use crate::configuration::{configuration_rate, normalize};
 use crate::math::Force;
 use crate::model::Model;
 

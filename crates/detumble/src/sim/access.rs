@@ -134,4 +134,3 @@ impl Simulation {
         self.work.tdata.world_from_body[0].act_point(&self.ctl.arms[arm].face.0)
     }
 }
-

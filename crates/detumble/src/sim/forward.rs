@@ -5,7 +5,7 @@
 //! where to put the contact records ([`Contacts`]) and the rates ([`Rates`]).
 
 use super::arm::ArmControl;
-use super::{finite, Contacts, Control, SimError, Setup, Work};
+use super::{finite, Contacts, Control, Setup, SimError, Work};
 use crate::contact::{ContactMemory, ContactRecord};
 use crate::control::impedance::drive_reference;
 use crate::control::reference::Following;

@@ -142,7 +142,7 @@ impl Recorder {
             r.extend_from_slice(fnv.as_slice());
             r.push(sim.controller(arm).clamp_events() as f64);
         }
-                let rd = sim.robot_data();
+        let rd = sim.robot_data();
         for (k, (c, tip)) in sim.records().iter().zip(&sim.contact().tips).enumerate() {
             r.push(c.gap);
             r.push(c.normal_force);

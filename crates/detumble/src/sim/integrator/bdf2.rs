@@ -140,9 +140,8 @@ impl Bdf2 {
                     m_dv += wk.rdata.mass_matrix_r[(i, j)] * r.scratch_nv[j];
                 }
                 r.kv[0][i] = -2.0 / 3.0 * m_dv + c * (wk.tau[i] - wk.rdata.bias_r[i]);
-                r.w.z_rhs[i] = r.w.z_index[i].map_or(0.0, |(a, k)| {
-                    -2.0 / 3.0 * (self.x_now[a][k] - hs.x_prev[a][k]) + c * r.w.rate1[a][k]
-                });
+                r.w.z_rhs[i] = r.w.z_index[i]
+                    .map_or(0.0, |(a, k)| -2.0 / 3.0 * (self.x_now[a][k] - hs.x_prev[a][k]) + c * r.w.rate1[a][k]);
             }
         }
         {

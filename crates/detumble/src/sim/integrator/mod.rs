@@ -110,7 +110,13 @@ fn sampled_begin(
             finite("robot.command", &a.command, t)?;
         }
         // the new commands change the stage-1 rates
-        p.fwd.rates(&x, &p.plant.memory, p.step, t, Rates { q: &mut *kq, v: &mut *kv, qt: &mut *kqt, vt: &mut *kvt })?;
+        p.fwd.rates(
+            &x,
+            &p.plant.memory,
+            p.step,
+            t,
+            Rates { q: &mut *kq, v: &mut *kv, qt: &mut *kqt, vt: &mut *kvt },
+        )?;
     }
     Ok(())
 }
