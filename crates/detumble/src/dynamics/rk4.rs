@@ -4,12 +4,12 @@
 //! integrate in R^4 and are renormalized once per step, which keeps fourth order (the
 //! renormalization moves `q` by O(dt^5)).
 
+use super::{aba, Data};
 use crate::configuration::{configuration_rate, normalize};
-use crate::dynamics::{aba, Data};
 use crate::math::Force;
 use crate::model::Model;
 
-/// Preallocated stage storage for [`rk4_step`].
+/// Preallocated stage storage for [`Rk4::step`].
 #[derive(Clone, Debug)]
 pub struct Rk4 {
     kq: [Vec<f64>; 4],
