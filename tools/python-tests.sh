@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Python package's checks: creates a virtual environment (DETUMBLE_PY_VENV, default
 # target/python-venv; created if missing), installs maturin, numpy, pytest, pandas and
-# Pinocchio (pin==4.1.0) from PyPI, builds and installs the package with
+# Pinocchio (pin==4.1.0) and dask[distributed] (the sweep tests' LocalCluster) from PyPI, builds and installs the package with
 # `pip install ./crates/detumble-py` (maturin, release), builds the CLI (release, for the
 # CLI-vs-Python comparison), then runs the pytest suite and both examples.
 # Usage: bash tools/python-tests.sh [pytest args...]
@@ -13,7 +13,7 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 PY="$VENV/bin/python"
 "$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet "maturin>=1.16,<2" numpy pytest pandas "pin==4.1.0"
+"$PY" -m pip install --quiet "maturin>=1.16,<2" numpy pytest pandas "pin==4.1.0" "dask[distributed]"
 echo "-- pip install ./crates/detumble-py (maturin, release build)"
 "$PY" -m pip install --quiet --force-reinstall --no-deps ./crates/detumble-py
 echo "-- cargo build --release -p detumble-cli"

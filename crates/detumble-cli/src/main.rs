@@ -7,6 +7,7 @@ mod dynamics_cmd;
 mod paper_cmd;
 mod plot;
 mod sim_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -44,6 +45,9 @@ enum Command {
     Paper(sim_cmd::PaperArgs),
     /// Compare the metrics of two or more runs side by side (Markdown and CSV).
     Compare(sim_cmd::CompareArgs),
+    /// Run a parameter sweep or Monte Carlo over a scenario (docs/sweeps.md): cases.csv,
+    /// results.csv, figures; resumable, on threads or as a Slurm job array.
+    Sweep(sweep_cmd::SweepArgs),
 }
 
 /// Maps a command's result to the process exit code (errors: message on stderr, code 2).
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Paper(a) => return exit_code(sim_cmd::run_paper(a)),
         Command::Run(a) => return exit_code(sim_cmd::run_run(a)),
+        Command::Sweep(a) => return exit_code(sweep_cmd::run_sweep(a)),
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
         Command::Model(a) => dynamics_cmd::run_model(a),
         Command::RandomTree(a) => dynamics_cmd::run_random_tree(a),

@@ -161,3 +161,131 @@ pub fn save(chart: &Chart, stem: &Path) -> Result<()> {
     detumble::files::rename_into_place(&svg, dir, &format!("{name}.svg"))?;
     Ok(())
 }
+
+/// A map: a value coloured over two coordinates (a sweep metric over two axes).
+pub struct MapChart {
+    /// Title.
+    pub title: String,
+    /// X-axis label with unit.
+    pub x_label: String,
+    /// Y-axis label with unit.
+    pub y_label: String,
+    /// What the colour shows, with unit.
+    pub value_label: String,
+    /// Points `(x, y, value)`; a NaN value is drawn grey.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Draw a grid's cells (x and y on a grid) rather than dots (scattered samples).
+    pub cells: bool,
+}
+
+/// Viridis, by linear interpolation of five of its colours, at `s` in [0, 1].
+fn viridis(s: f64) -> RGBColor {
+    const C: [(f64, f64, f64); 5] =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let x = s.clamp(0.0, 1.0) * 4.0;
+    let k = (x.floor() as usize).min(3);
+    let f = x - k as f64;
+    let l = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(l(C[k].0, C[k + 1].0), l(C[k].1, C[k + 1].1), l(C[k].2, C[k + 1].2))
+}
+
+/// Sorted distinct finite values.
+fn distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, chart: &MapChart) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: &dyn std::fmt::Debug| anyhow::anyhow!("{e:?}");
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (main, bar) = root.split_horizontally(780);
+    let xs = distinct(chart.points.iter().map(|p| p.0));
+    let ys = distinct(chart.points.iter().map(|p| p.1));
+    let vs = distinct(chart.points.iter().map(|p| p.2));
+    let (v0, v1) = match (vs.first(), vs.last()) {
+        (Some(&a), Some(&b)) if b > a => (a, b),
+        (Some(&a), _) => (a - 0.5, a + 0.5),
+        _ => (0.0, 1.0),
+    };
+    // half the spacing of a grid axis, for its cells
+    let half = |v: &[f64]| if v.len() > 1 { 0.5 * (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 0.5 };
+    let (hx, hy) = (half(&xs), half(&ys));
+    let span = |v: &[f64], h: f64| match (v.first(), v.last()) {
+        (Some(&a), Some(&b)) => (a - h, b + h),
+        _ => (0.0, 1.0),
+    };
+    let (xr, yr) = (span(&xs, hx), span(&ys, hy));
+    let mut c = ChartBuilder::on(&main)
+        .caption(&chart.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(|e| err(&e))?;
+    c.configure_mesh()
+        .x_desc(&chart.x_label)
+        .y_desc(&chart.y_label)
+        .label_style(("sans-serif", 14))
+        .disable_mesh()
+        .draw()
+        .map_err(|e| err(&e))?;
+    let color = |v: f64| if v.is_finite() { viridis((v - v0) / (v1 - v0)) } else { RGBColor(200, 200, 200) };
+    let pts: Vec<(f64, f64, f64)> = chart.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    if chart.cells {
+        c.draw_series(pts.iter().map(|&(x, y, v)| Rectangle::new([(x - hx, y - hy), (x + hx, y + hy)], color(v).filled())))
+            .map_err(|e| err(&e))?;
+    } else {
+        c.draw_series(pts.iter().map(|&(x, y, v)| Circle::new((x, y), 4, color(v).filled()))).map_err(|e| err(&e))?;
+    }
+    // colour bar
+    let mut b = ChartBuilder::on(&bar)
+        .margin_top(46)
+        .margin_bottom(57)
+        .margin_right(12)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, v0..v1)
+        .map_err(|e| err(&e))?;
+    b.configure_mesh()
+        .disable_x_axis()
+        .disable_mesh()
+        .y_desc(&chart.value_label)
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let n = 64;
+    b.draw_series((0..n).map(|k| {
+        let (a, z) = (v0 + (v1 - v0) * k as f64 / n as f64, v0 + (v1 - v0) * (k + 1) as f64 / n as f64);
+        Rectangle::new([(0.0, a), (1.0, z)], viridis((k as f64 + 0.5) / n as f64).filled())
+    }))
+    .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// Writes `stem.png` and `stem.svg` of a map (900 x 600 px).
+pub fn save_map(chart: &MapChart, stem: &Path) -> Result<()> {
+    register_font();
+    let dir = stem.parent().unwrap_or(Path::new("."));
+    let name = stem.file_name().and_then(|n| n.to_str()).context("figure name")?;
+    let png = detumble::files::temp_path(dir, &format!("{name}.png"));
+    let svg = detumble::files::temp_path(dir, &format!("{name}.svg"));
+    let drawn = draw_map(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), chart)
+        .with_context(|| format!("drawing {}.png", stem.display()))
+        .and_then(|_| {
+            draw_map(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), chart)
+                .with_context(|| format!("drawing {}.svg", stem.display()))
+        });
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&png);
+        let _ = std::fs::remove_file(&svg);
+        return Err(e);
+    }
+    detumble::files::rename_into_place(&png, dir, &format!("{name}.png"))?;
+    detumble::files::rename_into_place(&svg, dir, &format!("{name}.svg"))?;
+    Ok(())
+}

@@ -8,6 +8,7 @@ mod errors;
 mod model;
 mod scenario;
 mod simulation;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -18,6 +19,8 @@ fn _detumble(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<model::PyModel>()?;
     m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_case, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("METRIC_WINDOW", simulation::METRIC_WINDOW.to_vec())?;
     Ok(())

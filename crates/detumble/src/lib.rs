@@ -26,6 +26,7 @@ pub mod control;
 pub mod sim;
 pub mod envelope;
 pub mod report;
+pub mod sweep;
 
 pub use error::{Error, Result};
 pub use model::{Model, ModelBuilder};

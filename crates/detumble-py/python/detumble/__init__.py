@@ -9,6 +9,8 @@ package is a thin layer over the ``detumble`` Rust crate:
   Python controller in the loop;
 * ``run``: a whole run with the GIL released, returning a ``RunResult`` (time series with
   units, the paper's Table 5 metrics, ``to_pandas``);
+* ``sweep``: a parameter sweep or Monte Carlo (the ``detumble sweep`` specification) on any
+  executor (``concurrent.futures``, Dask), returning its results table;
 * ``Model``: a multibody tree from URDF and its dynamics (``mass_matrix``, ``bias``, ``aba``,
   ``crba``, ``rnea``, ``jacobian``, ``com``) on numpy arrays.
 
@@ -19,12 +21,16 @@ is in ``docs/python.md``.
 from ._detumble import METRIC_WINDOW, Model, Scenario, Simulation, __version__, run
 from ._errors import DetumbleError, DivergenceError, InputError, ModelError, ScenarioError, ShapeError
 from ._result import RunResult
+from ._sweep import run_case, sweep, sweep_plan
 
 __all__ = [
     "Scenario",
     "Simulation",
     "run",
     "RunResult",
+    "sweep",
+    "sweep_plan",
+    "run_case",
     "Model",
     "DetumbleError",
     "ScenarioError",

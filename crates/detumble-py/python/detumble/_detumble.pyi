@@ -136,3 +136,11 @@ class Model:
         """[angular; linear] momentum about the world origin, world axes, (6,)."""
     def kinetic_energy(self, q: ArrayLike, v: ArrayLike) -> float:
         """[J]"""
+
+def sweep_plan(text: str, source: str, base_dir: str) -> dict[str, Any]:
+    """Checks a sweep specification and every case; ``name``, ``cases``, ``columns``, ``header``, ``cases_csv``."""
+    ...
+
+def sweep_case(text: str, source: str, base_dir: str, case: int) -> dict[str, Any]:
+    """Runs one case (GIL released): ``id``, ``status``, ``message``, ``wall_time`` [s], ``row``."""
+    ...
