@@ -235,10 +235,13 @@ where
         .draw()
         .map_err(|e| err(&e))?;
     let color = |v: f64| if v.is_finite() { viridis((v - v0) / (v1 - v0)) } else { RGBColor(200, 200, 200) };
-    let pts: Vec<(f64, f64, f64)> = chart.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let pts: Vec<(f64, f64, f64)> =
+        chart.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     if chart.cells {
-        c.draw_series(pts.iter().map(|&(x, y, v)| Rectangle::new([(x - hx, y - hy), (x + hx, y + hy)], color(v).filled())))
-            .map_err(|e| err(&e))?;
+        c.draw_series(
+            pts.iter().map(|&(x, y, v)| Rectangle::new([(x - hx, y - hy), (x + hx, y + hy)], color(v).filled())),
+        )
+        .map_err(|e| err(&e))?;
     } else {
         c.draw_series(pts.iter().map(|&(x, y, v)| Circle::new((x, y), 4, color(v).filled()))).map_err(|e| err(&e))?;
     }

@@ -80,7 +80,8 @@ pub fn run_sweep(args: SweepArgs) -> Result<u8> {
     let folder = SweepFolder::create(&args.out, &sweep, args.resume || args.case.is_some())?;
     if args.slurm {
         let exe = std::env::current_exe().context("locating the detumble binary")?;
-        let spec_abs = std::fs::canonicalize(spec_path).with_context(|| format!("resolving {}", spec_path.display()))?;
+        let spec_abs =
+            std::fs::canonicalize(spec_path).with_context(|| format!("resolving {}", spec_path.display()))?;
         let out_abs = std::fs::canonicalize(&args.out).with_context(|| format!("resolving {}", args.out.display()))?;
         let logs = folder.path().join("slurm");
         std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
@@ -181,9 +182,10 @@ fn figures(folder: &SweepFolder) -> Result<()> {
     let table = parse_csv(&std::fs::read_to_string(folder.path().join("results.csv"))?);
     let Some((header, rows)) = table.split_first() else { return Ok(()) };
     let col = |name: &str| -> Result<usize> {
-        header.iter().position(|h| h == name).with_context(|| {
-            format!("figure: `{name}` is not a column of results.csv ({})", header.join(", "))
-        })
+        header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("figure: `{name}` is not a column of results.csv ({})", header.join(", ")))
     };
     let num = |r: &[String], k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
     let dir = folder.path().join("figures");
@@ -206,17 +208,26 @@ fn figures(folder: &SweepFolder) -> Result<()> {
             }
             None => vec![(String::new(), rows.iter().collect())],
         };
-        let style = if on_grid(&p.x) { Style::Line } else { Style::Points };
+        let grid = on_grid(&p.x);
+        let style = if grid { Style::Line } else { Style::Points };
         let series = groups
             .into_iter()
             .map(|(label, rs)| {
-                let mut pts: Vec<(f64, f64)> = rs.iter().map(|r| (num(r, kx), num(r, km))).collect();
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series { label, points: pts, style }
+                let pts: Vec<(f64, f64)> = rs.iter().map(|r| (num(r, kx), num(r, km))).collect();
+                // on a grid axis, the draws at one value are averaged into one point of the line
+                let points = if grid {
+                    mean_by(pts.into_iter().map(|(x, y)| ((x, 0.0), y)))
+                } else {
+                    pts.into_iter().map(|(x, y)| ((x, 0.0), y)).collect()
+                };
+                let mut points: Vec<(f64, f64)> = points.into_iter().map(|((x, _), y)| (x, y)).collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series { label, points, style }
             })
             .collect();
+        let draws = if grid && spec.draws > 1 { format!(" (mean of {} draws)", spec.draws) } else { String::new() };
         let chart = Chart {
-            title: format!("{}: {} against {}", spec.name, p.metric, p.x),
+            title: format!("{}: {} against {}{draws}", spec.name, p.metric, p.x),
             x_label: p.x.clone(),
             y_label: p.metric.clone(),
             series,
@@ -226,17 +237,45 @@ fn figures(folder: &SweepFolder) -> Result<()> {
     }
     for (i, m) in spec.map.iter().enumerate() {
         let (kx, ky, km) = (col(&m.x)?, col(&m.y)?, col(&m.metric)?);
+        let cells = on_grid(&m.x) && on_grid(&m.y);
+        let raw = rows.iter().map(|r| ((num(r, kx), num(r, ky)), num(r, km)));
+        // a grid cell shows the mean of its draws
+        let points = if cells { mean_by(raw) } else { raw.collect() };
+        let draws = if cells && spec.draws > 1 { format!(" (mean of {} draws)", spec.draws) } else { String::new() };
         let chart = MapChart {
-            title: format!("{}: {}", spec.name, m.metric),
+            title: format!("{}: {}{draws}", spec.name, m.metric),
             x_label: m.x.clone(),
             y_label: m.y.clone(),
             value_label: m.metric.clone(),
-            points: rows.iter().map(|r| (num(r, kx), num(r, ky), num(r, km))).collect(),
-            cells: on_grid(&m.x) && on_grid(&m.y),
+            points: points.into_iter().map(|((x, y), v)| (x, y, v)).collect(),
+            cells,
         };
         save_map(&chart, &dir.join(format!("map{}_{}", i + 1, file_safe(&m.metric))))?;
     }
     Ok(())
+}
+
+/// The mean of the finite values at each distinct key, in first-seen order (NaN where none is
+/// finite).
+fn mean_by(items: impl Iterator<Item = ((f64, f64), f64)>) -> Vec<((f64, f64), f64)> {
+    let mut acc: Vec<((f64, f64), f64, usize)> = Vec::new();
+    for (k, v) in items {
+        let e = match acc
+            .iter_mut()
+            .position(|(key, _, _)| key.0.to_bits() == k.0.to_bits() && key.1.to_bits() == k.1.to_bits())
+        {
+            Some(i) => &mut acc[i],
+            None => {
+                acc.push((k, 0.0, 0));
+                acc.last_mut().expect("just pushed")
+            }
+        };
+        if v.is_finite() {
+            e.1 += v;
+            e.2 += 1;
+        }
+    }
+    acc.into_iter().map(|(k, s, n)| (k, if n > 0 { s / n as f64 } else { f64::NAN })).collect()
 }
 
 /// A file-name-safe form of a column name.

@@ -92,7 +92,9 @@ fn killed_and_resumed_gives_the_same_results() {
     let res = killed.join("out/cli/results");
     let t0 = std::time::Instant::now();
     loop {
-        let n = std::fs::read_dir(&res).map(|d| d.filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".csv")).count()).unwrap_or(0);
+        let n = std::fs::read_dir(&res)
+            .map(|d| d.filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".csv")).count())
+            .unwrap_or(0);
         if n >= 2 || t0.elapsed().as_secs() > 120 {
             break;
         }
@@ -100,7 +102,13 @@ fn killed_and_resumed_gives_the_same_results() {
     }
     child.kill().unwrap();
     let status = child.wait().unwrap();
-    let done = std::fs::read_dir(&res).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("case_") && e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".csv")).count();
+    let done = std::fs::read_dir(&res)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref().unwrap().file_name().to_string_lossy().starts_with("case_")
+                && e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".csv")
+        })
+        .count();
     assert!(!status.success() || done == 8, "the sweep was killed ({status:?}) or had finished");
     // without --resume the folder is refused
     let o = sweep(&killed, &[]);
@@ -129,7 +137,11 @@ fn slurm_tasks_merged_with_collect_give_the_same_results() {
     let folder = d.join("out/cli");
     let o = exe().arg("sweep").arg("--collect").arg(&folder).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("1 cases have no result yet: 4"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("1 cases have no result yet: 4"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(sweep(&d, &["--case", "4"]).status.success());
     let o = exe().arg("sweep").arg("--collect").arg(&folder).arg("--no-plots").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -47,7 +47,10 @@ fn small() -> Sweep {
 fn cases_enumerate_the_grid_and_draw_reproducibly() {
     let s = small();
     assert_eq!(s.case_count(), 6);
-    assert_eq!(s.value_columns(), ["contact.friction.mu", "target.omega_deg[0]", "target.omega_deg[1]", "target.omega_deg[2]"]);
+    assert_eq!(
+        s.value_columns(),
+        ["contact.friction.mu", "target.omega_deg[0]", "target.omega_deg[1]", "target.omega_deg[2]"]
+    );
     for id in 0..6 {
         let c = s.case(id);
         // first axis slowest: cases 0-2 at mu = 0.05, 3-5 at mu = 0.2
@@ -195,18 +198,23 @@ fn bad_specs_are_located_errors() {
     let e = error_of(&format!("{base}[[axis]]\npath = \"target.mass\"\nvalues = []\n"));
     assert_eq!(field_of(&e), "sweep.axis[0].values", "{e}");
     // a uniform with low >= high, on its line
-    let e = error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"uniform\"\nlow = 3.0\nhigh = 1.0\n"));
+    let e =
+        error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"uniform\"\nlow = 3.0\nhigh = 1.0\n"));
     assert_eq!(field_of(&e), "sweep.dispersion[0].high", "{e}");
     match &e {
         Error::Scenario { line, .. } => assert!(line.is_some(), "{e}"),
         _ => unreachable!(),
     }
     // a log-uniform through zero, a normal without std, a parameter that does not apply
-    let e = error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"log_uniform\"\nlow = 0.0\nhigh = 1.0\n"));
+    let e = error_of(&format!(
+        "{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"log_uniform\"\nlow = 0.0\nhigh = 1.0\n"
+    ));
     assert_eq!(field_of(&e), "sweep.dispersion[0].low", "{e}");
     let e = error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"normal\"\nmean = 1.0\n"));
     assert_eq!(field_of(&e), "sweep.dispersion[0].std", "{e}");
-    let e = error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"uniform\"\nlow = 1.0\nhigh = 2.0\nstd = 1.0\n"));
+    let e = error_of(&format!(
+        "{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"uniform\"\nlow = 1.0\nhigh = 2.0\nstd = 1.0\n"
+    ));
     assert_eq!(field_of(&e), "sweep.dispersion[0].std", "{e}");
     // an unknown distribution, an unknown key
     let e = error_of(&format!("{base}[[dispersion]]\npath = \"target.mass\"\nkind = \"cauchy\"\n"));

@@ -141,7 +141,11 @@ impl Sweep {
             None => {
                 let path = base_dir.join(&spec.base);
                 let meta = std::fs::metadata(&path).map_err(|e| {
-                    located(source, "sweep.base".into(), format!("`{}` is neither a built-in scenario nor a readable file ({e})", spec.base))
+                    located(
+                        source,
+                        "sweep.base".into(),
+                        format!("`{}` is neither a built-in scenario nor a readable file ({e})", spec.base),
+                    )
                 })?;
                 if !meta.is_file() || meta.len() > MAX_TEXT_LEN as u64 {
                     return Err(located(
@@ -317,7 +321,14 @@ impl Sweep {
 
     /// A case's row of `results.csv`: values, status, simulated time, message, metrics (empty
     /// cells when the case did not run).
-    pub fn result_row(&self, case: &Case, status: &str, simulated: f64, message: &str, summary: Option<&Summary>) -> String {
+    pub fn result_row(
+        &self,
+        case: &Case,
+        status: &str,
+        simulated: f64,
+        message: &str,
+        summary: Option<&Summary>,
+    ) -> String {
         let mut row = self.case_row_prefix(case);
         row.push(',');
         row.push_str(status);

@@ -208,8 +208,9 @@ pub fn run_cases(
                 let o = run_case(sweep, id, settings.keep_runs.then_some(runs.as_path()));
                 let text = format!("{header}\n{}\n", o.row);
                 // the time first: a result file means the case is complete
-                let wrote = write_file(&results, &format!("{}.time", case_name(id)), format!("{}\n", o.wall_time).as_bytes())
-                    .and_then(|_| write_file(&results, &result_file(id), text.as_bytes()));
+                let wrote =
+                    write_file(&results, &format!("{}.time", case_name(id)), format!("{}\n", o.wall_time).as_bytes())
+                        .and_then(|_| write_file(&results, &result_file(id), text.as_bytes()));
                 if let Err(e) = wrote {
                     first_error.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
                 }

@@ -195,7 +195,8 @@ impl Dispersion {
     }
 
     fn validate(&self, f: &str) -> Result<()> {
-        let need = |name: &str, v: Option<f64>| v.ok_or_else(|| bad(format!("{f}.{name}"), "is required for this kind"));
+        let need =
+            |name: &str, v: Option<f64>| v.ok_or_else(|| bad(format!("{f}.{name}"), "is required for this kind"));
         let refuse = |name: &str, v: Option<f64>| match v {
             Some(_) => Err(bad(format!("{f}.{name}"), format!("does not apply to kind = {:?}", self.kind))),
             None => Ok(()),
@@ -203,7 +204,7 @@ impl Dispersion {
         match self.kind {
             Distribution::Uniform | Distribution::LogUniform => {
                 let (lo, hi) = (need("low", self.low)?, need("high", self.high)?);
-                if !(lo < hi) {
+                if lo >= hi {
                     return Err(bad(format!("{f}.high"), format!("must exceed low = {}, got {}", num(lo), num(hi))));
                 }
                 if self.kind == Distribution::LogUniform && lo <= 0.0 {
@@ -215,12 +216,15 @@ impl Dispersion {
             Distribution::Normal => {
                 need("mean", self.mean)?;
                 let s = need("std", self.std)?;
-                if !(s > 0.0) {
+                if s <= 0.0 {
                     return Err(bad(format!("{f}.std"), format!("must be positive, got {}", num(s))));
                 }
                 if let (Some(lo), Some(hi)) = (self.low, self.high) {
-                    if !(lo < hi) {
-                        return Err(bad(format!("{f}.high"), format!("must exceed low = {}, got {}", num(lo), num(hi))));
+                    if lo >= hi {
+                        return Err(bad(
+                            format!("{f}.high"),
+                            format!("must exceed low = {}, got {}", num(lo), num(hi)),
+                        ));
                     }
                 }
                 // a truncation far out in the tail would redraw (almost) forever
@@ -252,7 +256,8 @@ impl Dispersion {
 }
 
 impl SweepSpec {
-    /// Checks the specification itself (not yet the scenario paths; see [`super::Sweep::new`]).
+    /// Checks the specification itself (not yet the scenario paths; see [`super::Sweep::parse`]). Its
+    /// numbers are finite (the parser checks every number), so plain comparisons suffice.
     pub fn validate(&self) -> Result<()> {
         crate::files::check_run_name("sweep.name", &self.name)?;
         if self.base.trim().is_empty() {
@@ -284,7 +289,7 @@ impl SweepSpec {
                             format!("must be 1 to {MAX_AXIS_VALUES}, got {}", r.count),
                         ));
                     }
-                    if r.log && !(r.start * r.stop > 0.0) {
+                    if r.log && r.start * r.stop <= 0.0 {
                         return Err(bad(
                             format!("{f}.range.start"),
                             "a log range needs start and stop of one sign, both non-zero",
