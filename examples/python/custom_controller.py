@@ -18,7 +18,7 @@ import detumble
 
 def smc(scenario):
     """The scenario's SMC gains as a controller ``f(t, obs) -> (2, 8) commands``."""
-    gains = [scenario.get("control.smc_arm")] * 7 + [scenario.get("control.smc_claw")]
+    gains = [scenario.get("control.law.arm")] * 7 + [scenario.get("control.law.claw")]
     lam, k, eps = (np.array([g[n] for g in gains]) for n in ("lambda", "k", "epsilon"))
     sign = np.array([g["switching"]["kind"] == "sign" for g in gains])
     layer = np.array([g["switching"].get("layer", 1.0) for g in gains])

@@ -135,7 +135,7 @@ impl PyScenario {
     }
 
     /// A copy with the field at the dotted ``path`` set to ``value`` (the paths of the CLI's
-    /// ``--set``, e.g. ``"contact.friction.mu"``, ``"duration"``, ``"control.kind"``); the
+    /// ``--set``, e.g. ``"contact.friction.mu"``, ``"duration"``, ``"control.law.kind"``; the old ``"control.kind"`` too); the
     /// result is validated. ``value``: bool, int, float, str, list or dict, in the field's unit.
     fn set(&self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
         let v = to_toml(path, value)?;
@@ -144,8 +144,12 @@ impl PyScenario {
     }
 
     /// The value at the dotted ``path`` (a table comes back as a dict), e.g.
-    /// ``sc.get("control.smc_arm")``.
+    /// ``sc.get("control.law.arm")``; the old flat spelling of ``[control]`` reads too
+    /// (``"control.kind"``, ``"control.smc_arm"`` of an SMC scenario).
     fn get<'py>(&self, py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
+        let new = detumble::control::config::old_spelling(path, self.inner.control.law.kind())
+            .map_err(|r| scenario_error(py, path, format!("{path}: {r}")))?;
+        let path = new.as_deref().unwrap_or(path);
         let table = toml::Value::Table(self.table(py)?);
         let mut node = &table;
         for p in path.split('.') {
@@ -198,7 +202,7 @@ impl PyScenario {
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, duration={} s, dt={} s, integrator={:?}, controller={:?})",
-            self.inner.name, self.inner.duration, self.inner.dt, self.inner.integrator, self.inner.control.kind
+            self.inner.name, self.inner.duration, self.inner.dt, self.inner.integrator, self.inner.control.law.kind()
         )
     }
 }

@@ -39,7 +39,7 @@ def test_to_toml_is_fully_resolved_and_round_trips():
     sc = Scenario.builtin("sim2_smc").set("contact.friction.mu", 0.25)
     text = sc.to_toml()
     # every default written out, e.g. the gains the file leaves implicit
-    assert "[control.smc_arm]" in text and "lambda" in text
+    assert "[control.law.arm]" in text and "lambda" in text
     back = Scenario.from_str(text)
     assert back == sc
     assert back.to_toml() == text
@@ -49,8 +49,9 @@ def test_get_and_to_dict():
     sc = Scenario.builtin("sim2_smc")
     g = sc.get("control.smc_arm")
     assert set(g) >= {"lambda", "k", "epsilon", "switching"}
+    assert sc.get("control.law.arm") == g  # the old spelling reads the new field
     d = sc.to_dict()
-    assert d["control"]["smc_arm"] == g
+    assert d["control"]["law"]["arm"] == g
     assert math.isclose(sc.get("dt"), sc.dt)
     with pytest.raises(ScenarioError) as e:
         sc.get("control.nope")

@@ -12,7 +12,7 @@ fn main() {
 
 fn warmed(kind: ControllerKind, integrator: IntegratorKind) -> Simulation {
     let mut sc = Scenario::default();
-    sc.control.kind = kind;
+    sc.control.law = detumble::control::ControlLaw::default_for(kind);
     sc.integrator = integrator;
     sc.duration = 60.0;
     sc.effector.schedule = [0.0, 2.0];

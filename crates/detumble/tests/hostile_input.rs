@@ -87,15 +87,18 @@ fn deeply_nested_documents_are_refused_without_recursion() {
 fn unused_tables_and_every_number_are_checked() {
     // defect 5: NaN in a table the run does not use was accepted and written to the manifest
     let ppasmc = builtin("sim2_ppasmc");
-    rejects(ppasmc, &["control.smc_arm.k=nan"], &["--set control.smc_arm.k=nan", "control.smc_arm.k", "finite"]);
-    rejects(ppasmc, &["control.smc_claw.lambda=-1"], &["control.smc_claw.lambda", "positive"]);
-    rejects(builtin("sim2_smc"), &["control.ppasmc_arm.gamma_f=0"], &["control.ppasmc_arm.gamma_f"]);
+    rejects(builtin("sim2_smc"), &["control.smc_arm.k=nan"], &["--set control.smc_arm.k=nan", "control.law.arm.k", "finite"]);
+    // a scenario now holds the running law's gains only: another law's are refused, not ignored
+    rejects(ppasmc, &["control.smc_arm.k=nan"], &["--set control.smc_arm.k=nan", "control.law.arm", "\"smc\""]);
+    rejects(ppasmc, &["control.smc_claw.lambda=-1"], &["control.smc_claw", "control.law.claw"]);
+    rejects(builtin("sim2_smc"), &["control.ppasmc_arm.gamma_f=0"], &["control.ppasmc_arm", "control.law.arm"]);
+    rejects(builtin("sim2_smc"), &["control.law.claw.lambda=-1"], &["control.law.claw.lambda", "positive"]);
     let m = rejects(
         "[control.boundary_claw]\nkind = \"gaussian\"\np1 = inf\np2 = 0.2\np3 = 20.0\np4 = 0.1\n",
         &[],
         &["f.toml:3:", "p1", "finite"],
     );
-    assert!(m.starts_with("f.toml:3: control.boundary_claw.p1:"), "{m}");
+    assert!(m.starts_with("f.toml:3: control.law.boundary_claw.p1:"), "{m}");
     // huge numbers are refused short (no 309-digit echo)
     let m = rejects("[target]\nposition = [1e308, 0, 0]\n", &[], &["f.toml:2:", "target.position[0]", "1e308"]);
     assert!(!m.contains("000000000000"), "{m}");
@@ -115,7 +118,6 @@ fn arrays_of_the_wrong_length_are_refused() {
         ("target", "omega_deg", "[1.0, 20.0, -1.0, 5.0]"),
         ("robot.arm", "shoulder", "[0.1, 2.0, 0.0, 9.0]"),
         ("robot.arm", "link_lengths", "[0.8, 2.5, 2.0, 1.0, 7.0]"),
-        ("control.ppasmc_arm", "beta_range", "[0.2, 5.0, 9.0]"),
         ("effector", "schedule", "[10.0, 30.0, 50.0]"),
     ] {
         let text = format!("# a comment\n[{table}]\n{key} = {value}\n");
@@ -125,6 +127,12 @@ fn arrays_of_the_wrong_length_are_refused() {
         rejects(builtin("sim2_ppasmc"), &[&set], &["--set", &format!("{table}.{key}")]);
     }
     rejects("[target]\nsize = [1.0, 2.0]\n", &[], &["f.toml:2:", "target.size"]);
+    // in [control.law], and written in the old flat spelling of [control]
+    let m = rejects("[control.law]\nkind = \"ppasmc\"\narm = { beta_range = [0.2, 5.0, 9.0] }\n", &[], &["f.toml:3:"]);
+    assert!(m.contains("control.law.arm.beta_range") && m.contains("expected"), "{m}");
+    let m = rejects("# a comment\n[control.ppasmc_arm]\nbeta_range = [0.2, 5.0, 9.0]\n", &[], &["f.toml:3:"]);
+    assert!(m.contains("control.law.arm.beta_range") && m.contains("expected"), "{m}");
+    rejects(builtin("sim2_ppasmc"), &["control.ppasmc_arm.beta_range=[0.2, 5.0, 9.0]"], &["--set", "control.law.arm.beta_range"]);
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! The simulation's hot loop allocates nothing after set-up: a counting global allocator around
-//! `Simulation::step` (both controllers, contact active, all three following modes) and
+//! `Simulation::step` (the three controllers, contact active, all three following modes) and
 //! `Recorder::push` (columns and the report's replay frames preallocated for the run). One test per binary: the counter is
 //! global.
 
@@ -36,9 +36,10 @@ fn stepping_and_recording_allocate_nothing() {
         (ControllerKind::Ppasmc, Following::Orientation),
         (ControllerKind::Smc, Following::Full),
         (ControllerKind::Ppasmc, Following::None),
+        (ControllerKind::ComputedTorque, Following::Orientation),
     ] {
         let mut sc = Scenario::default();
-        sc.control.kind = kind;
+        sc.control.law = detumble::control::ControlLaw::default_for(kind);
         sc.control.following = following;
         sc.duration = 10.0;
         sc.effector.schedule = [0.0, 2.0];

@@ -14,7 +14,7 @@ use detumble::sim::{
 
 fn short(kind: ControllerKind, integrator: IntegratorKind) -> Scenario {
     let mut sc = Scenario::default();
-    sc.control.kind = kind;
+    sc.control.law = detumble::control::ControlLaw::default_for(kind);
     sc.integrator = integrator;
     if !integrator.is_continuous() {
         // a sampled (zero-order-hold) controller needs the apparent-inertia estimate
@@ -149,7 +149,8 @@ fn an_external_smc_reproduces_the_built_in_one() {
         let mut sc = short(ControllerKind::Smc, integrator);
         sc.duration = 4.0;
         sc.control.dt = 2e-3; // two plant steps per control period: the hold is exercised
-        let (arm, claw) = (sc.control.smc_arm, sc.control.smc_claw);
+        let detumble::control::ControlLaw::Smc(smc) = sc.control.law else { panic!("not smc") };
+        let (arm, claw) = (smc.arm, smc.claw);
         let mut builtin = Simulation::new(sc.clone()).unwrap();
         let mut ext = Simulation::new(sc).unwrap();
         ext.set_external_controller(Some(Box::new(SmcAgain { arm, claw, calls: 0 }))).unwrap();

@@ -12,7 +12,7 @@ use detumble::sim::{metrics, ControllerKind, Scenario, SimError, Simulation};
 
 fn short(kind: ControllerKind, duration: f64) -> Scenario {
     let mut sc = Scenario::default();
-    sc.control.kind = kind;
+    sc.control.law = detumble::control::ControlLaw::default_for(kind);
     sc.duration = duration;
     sc.effector.schedule = [0.0, 2.0];
     sc

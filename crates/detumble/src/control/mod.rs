@@ -1,7 +1,8 @@
 //! The control layer (paper Sec. 3, eqs. 8-30, Table 4), corrected: prescribed-performance
 //! boundaries and error transformation, the SMC baseline, PPASMC with adaptation, impedance
-//! force regulation with the exact map to the effector drive, and reference generation.
-//! Final equations and their derivation: `docs/control.md`.
+//! force regulation with the exact map to the effector drive, reference generation, a
+//! computed-torque baseline, and the controllers' configuration with the factory
+//! [`build`]. Final equations and their derivation: `docs/control.md`.
 //!
 //! Controllers act per DOF on errors `e = x_r - x` and run at their own sample rate with a
 //! zero-order hold ([`JointController::update`] is called once per control period); their
@@ -14,8 +15,12 @@ pub mod ppasmc;
 pub mod impedance;
 pub mod jet;
 pub mod reference;
+pub mod computed_torque;
+pub mod config;
 
 pub use boundary::{Boundary, BoundaryFn};
+pub use computed_torque::{ComputedTorque, CtGains};
+pub use config::{build, ComputedTorqueConfig, ControlLaw, ControllerKind, PpasmcConfig, SmcConfig};
 pub use ppasmc::{Ppasmc, PpasmcGains};
 pub use ppc::Funnel;
 pub use smc::{Smc, SmcGains};
@@ -81,6 +86,18 @@ impl Switching {
     }
 }
 
+/// One arm's rigid-body dynamics at the state of a control update, for the controllers that
+/// ask for it ([`JointController::needs_dynamics`]): with `a` this arm's DOFs (joints, then
+/// the effector drive), the block `M_aa` of the reduced mass matrix and the bias `h_a` (the
+/// velocity-product forces `C(q, v) v`, no contact) of the reduced dynamics `M v_dot + h = tau`.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmDynamics<'a> {
+    /// `M_aa`, row-major `n x n` [kg m^2 between joints, kg m joint-drive, kg on the drive].
+    pub mass: &'a [f64],
+    /// `h_a`, `n` values [N m on the joints; N on the drive].
+    pub bias: &'a [f64],
+}
+
 /// A per-DOF tracking controller.
 ///
 /// Two ways to run it: sampled, [`JointController::update`] once per control period (zero-order
@@ -111,19 +128,18 @@ pub trait JointController {
     fn advance(&mut self, dt: f64);
     /// One control period starting at time `t` [s] and lasting `dt` [s]: from errors `e`,
     /// their rates `e_dot` and the reference accelerations `xr_ddot`, writes the commands `q`
-    /// (held over the period) and advances any internal state over `dt`.
-    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
-        let mut a = [0.0; 16];
-        let mut b = [0.0; 16];
-        let n = self.dofs();
-        if n <= 16 {
-            self.linearize(t, e, e_dot, xr_ddot, q, &mut a[..n], &mut b[..n]);
-        } else {
-            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-            self.linearize(t, e, e_dot, xr_ddot, q, &mut a, &mut b);
-        }
-        self.advance(dt);
+    /// (held over the period) and advances any internal state over `dt`: the commands of
+    /// `linearize` followed by `advance(dt)`, without the slopes.
+    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]);
+    /// Whether the simulation must hand over this arm's dynamics
+    /// ([`JointController::set_dynamics`]) before every `linearize` / `update` (default
+    /// `false`: the simulation computes nothing extra).
+    fn needs_dynamics(&self) -> bool {
+        false
     }
+    /// This arm's dynamics at the state of the coming `linearize` / `update` (only called when
+    /// [`JointController::needs_dynamics`]).
+    fn set_dynamics(&mut self, _dynamics: &ArmDynamics<'_>) {}
     /// Number of internal states (adaptive estimates) that a multi-stage integrator carries
     /// as part of the ODE state (0 for memoryless laws).
     fn internal_len(&self) -> usize {

@@ -214,6 +214,20 @@ impl Ppasmc {
         Ok(())
     }
 
+    /// The law of DOF `k` at time `t` [s] from its current estimates: counts a clamp event,
+    /// keeps the sliding variable and the evaluation (for `advance`).
+    #[inline]
+    fn evaluate(&mut self, k: usize, t: f64, e: f64, e_dot: f64, xr_ddot: f64) -> PpasmcLaw {
+        let alpha = self.boundaries[k].eval(t);
+        let law = ppasmc_law(&self.gains[k], &self.funnel, alpha, e, e_dot, xr_ddot, self.beta_hat[k], self.f_hat[k]);
+        if law.transformed.clamped {
+            self.clamp_events += 1;
+        }
+        self.s[k] = law.s;
+        self.last[k] = law;
+        law
+    }
+
     /// The boundary of DOF `k`.
     pub fn boundary(&self, k: usize) -> &BoundaryFn {
         &self.boundaries[k]
@@ -242,18 +256,21 @@ impl JointController for Ppasmc {
         dq_dedot: &mut [f64],
     ) {
         for k in 0..self.gains.len() {
-            let alpha = self.boundaries[k].eval(t);
-            let g = &self.gains[k];
             let bh = self.beta_hat[k];
-            let law = ppasmc_law(g, &self.funnel, alpha, e[k], e_dot[k], xr_ddot[k], bh, self.f_hat[k]);
-            if law.transformed.clamped {
-                self.clamp_events += 1;
-            }
+            let law = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]);
             q[k] = law.q;
-            self.s[k] = law.s;
-            self.last[k] = law;
+            let g = &self.gains[k];
             (dq_de[k], dq_dedot[k]) = g.switching.reaching_slopes(bh, g.lambda, g.k, g.epsilon, law.s);
         }
+    }
+
+    /// The commands of `linearize` (without the slopes), then `advance(dt)`.
+    fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+        for k in 0..self.gains.len() {
+            let law = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]);
+            q[k] = law.q;
+        }
+        self.advance(dt);
     }
 
     /// Advances the estimates over `dt` by explicit Euler with projection.

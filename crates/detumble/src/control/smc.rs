@@ -114,6 +114,13 @@ impl JointController for Smc {
         }
     }
     fn advance(&mut self, _dt: f64) {}
+    fn update(&mut self, _t: f64, _dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
+        for k in 0..self.gains.len() {
+            let (qk, s) = self.gains[k].law(self.beta_bar[k], e[k], e_dot[k], xr_ddot[k]);
+            q[k] = qk;
+            self.s[k] = s;
+        }
+    }
     fn sliding(&self) -> &[f64] {
         &self.s
     }

@@ -16,6 +16,7 @@ pub mod output;
 pub mod replay;
 pub mod state;
 pub mod external;
+mod arm_dynamics;
 
 pub use external::{ExternalController, Observation};
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
@@ -24,7 +25,8 @@ pub use state::{ArmState, SimState};
 use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
 use crate::control::impedance::{drive_reference, Impedance};
 use crate::control::reference::{Following, PoseGoal, Quintic, WristFollowing};
-use crate::control::{JointController, Ppasmc, Smc};
+use crate::control::JointController;
+use arm_dynamics::DynamicsProbe;
 use crate::dynamics::{
     aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_dynamics_on_kinematics,
     reduced_forward_dynamics, Data,
@@ -223,6 +225,8 @@ pub struct Simulation {
     /// a user's controller in place of the built-in one (`external.rs`), and what it sees
     external: Option<Box<dyn ExternalController>>,
     observation: Observation,
+    /// the dynamics handed to controllers that ask for them (none for SMC and PPASMC)
+    dynamics: Option<DynamicsProbe>,
 }
 
 fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -321,22 +325,7 @@ impl Simulation {
             };
             let beta_arr: [f64; 8] = std::array::from_fn(|k| beta[k]);
             let prefix = format!("control (arm {})", a + 1);
-            let controller: Box<dyn JointController + Send> = match ctl.kind {
-                ControllerKind::Smc => {
-                    let mut g = vec![ctl.smc_arm; 7];
-                    g.push(ctl.smc_claw);
-                    Box::new(Smc::new(g, beta, &prefix)?)
-                }
-                ControllerKind::Ppasmc => {
-                    let mut g = vec![ctl.ppasmc_arm; 7];
-                    g.push(ctl.ppasmc_claw);
-                    let mut b = vec![ctl.boundary_arm; 7];
-                    b.push(ctl.boundary_claw);
-                    let c = Ppasmc::new(g, b, ctl.funnel, beta, &prefix)?;
-                    c.check_initial(0.0, &[0.0; 8], &prefix)?;
-                    Box::new(c)
-                }
-            };
+            let controller = crate::control::build(&ctl.law, &beta, &prefix)?;
             let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
             let s = if a == 0 { 1.0 } else { -1.0 };
             let wrist = WristFollowing {
@@ -380,6 +369,7 @@ impl Simulation {
                 beta: beta_arr,
             });
         }
+        let dynamics = DynamicsProbe::for_controllers(model, 8, arms.iter().map(|a| a.controller.as_ref()));
         let base_hold = (Vec3::new(q[0], q[1], q[2]), quat_to_matrix(&q[3..7]));
         let (nq, nv) = (red.nq(), red.nv());
         let n_tips = contact.tips.len();
@@ -433,6 +423,7 @@ impl Simulation {
             contact_mask: 0,
             external: None,
             observation: Observation::new(n_tips),
+            dynamics,
             ref_data: Data::new(model),
             ref_q: q.clone(),
             ref_q_tree: vec![0.0; model.nq()],
@@ -604,6 +595,9 @@ impl Simulation {
         let (q, v, vt) = if use_stage_state { (&self.xq, &self.xv, &self.xvt) } else { (&self.q, &self.v, &self.vt) };
         let wt = &self.tdata.world_from_body[0];
         let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
+        if let Some(p) = self.dynamics.as_mut() {
+            p.evaluate(&self.robot.model, q, v);
+        }
         for (arm, idx) in self.arms.iter_mut().zip(&self.robot.arms) {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
             // references: joints 1-4 held (or, undeformable, moving the palm along the hand
@@ -669,6 +663,9 @@ impl Simulation {
                 xrdd[k] = rdd;
             }
             arm.error = e;
+            if let Some(p) = self.dynamics.as_mut() {
+                p.hand_over(&idx.dofs, arm.controller.as_mut());
+            }
             match sampled {
                 None => {
                     arm.controller.linearize(t, &e, &ed, &xrdd, &mut arm.command, &mut arm.slope_e, &mut arm.slope_edot)

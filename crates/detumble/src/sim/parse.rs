@@ -9,6 +9,8 @@
 //! not; then [`Scenario::validate`] (ranges, consistency, the run name).
 
 use super::Scenario;
+use crate::control::config::{old_spelling, OLD_SPELLINGS};
+use crate::control::ControllerKind;
 use crate::error::{num, Error, Result};
 use toml::de::{DeTable, DeValue};
 
@@ -68,6 +70,18 @@ impl Spans {
         loop {
             if let Some((_, _, l)) = self.entries.iter().find(|(p, _, _)| p == f) {
                 return Some(*l);
+            }
+            // a file in the old flat spelling of [control] wrote `control.smc_arm.k` for
+            // `control.law.arm.k`
+            if let Some(rest) = f.strip_prefix("control.law.") {
+                for (old, new, _) in OLD_SPELLINGS {
+                    if let Some(tail) = rest.strip_prefix(new).filter(|t| t.is_empty() || t.starts_with(['.', '['])) {
+                        let written = format!("control.{old}{tail}");
+                        if let Some((_, _, l)) = self.entries.iter().find(|(p, _, _)| *p == written) {
+                            return Some(*l);
+                        }
+                    }
+                }
             }
             f = parent(f)?;
         }
@@ -388,13 +402,18 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
     // field names and types
     let base: Scenario = toml::from_str(text).map_err(|e| doc.serde_error(e))?;
     // the overrides, on the fully resolved scenario (so one field of a tagged table can be set alone)
-    let overrides: Vec<Override> = overrides.iter().map(|o| parse_override(o)).collect::<Result<_>>()?;
+    let mut overrides: Vec<Override> = overrides.iter().map(|o| parse_override(o)).collect::<Result<_>>()?;
     let to_table = |sc: &Scenario| {
         toml::Table::try_from(sc).map_err(|e| located(source, None, "", format!("cannot be resolved: {e}")))
     };
     let mut table = to_table(&base)?;
     let mut scenario = base;
-    for o in &overrides {
+    for o in &mut overrides {
+        // the old flat spelling of [control] (`control.kind`, `control.smc_arm.k`, ...)
+        let current = controller_kind(&table);
+        if let Some(k) = old_spelling(&o.key, current).map_err(|r| located(&o.text, None, &o.key, r))? {
+            o.key = k;
+        }
         let parts: Vec<&str> = o.key.split('.').collect();
         let mut node = &mut table;
         for (i, p) in parts[..parts.len() - 1].iter().enumerate() {
@@ -405,7 +424,13 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
                 .as_table_mut()
                 .ok_or_else(|| located(&o.text, None, &here, "is not a table"))?;
         }
-        node.insert(parts[parts.len() - 1].to_string(), o.value.clone());
+        let last = parts[parts.len() - 1];
+        // a new tag switches the variant of a tagged table: its fields start from the new
+        // variant's defaults (the old variant's fields would be unknown to it)
+        if last == "kind" && node.get("kind").is_some_and(|k| k.is_str() && Some(k) != Some(&o.value)) {
+            node.clear();
+        }
+        node.insert(last.to_string(), o.value.clone());
         scenario = Scenario::deserialize_table(table.clone()).map_err(|e| located(&o.text, None, &o.key, e))?;
         // round trip, so the next override sees every default of a table this one switched
         table = to_table(&scenario)?;
@@ -418,7 +443,10 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
             None => (source.to_string(), doc.spans.line(field)),
         }
     };
-    let lengths = doc.spans.arrays.iter().map(|(p, n, _)| (p.clone(), *n, source.to_string())).chain(
+    // arrays written in the old spelling of [control] are checked at their new place
+    let kind = controller_kind(&table);
+    let written = |p: &String| old_spelling(p, kind).ok().flatten().unwrap_or_else(|| p.clone());
+    let lengths = doc.spans.arrays.iter().map(|(p, n, _)| (written(p), *n, source.to_string())).chain(
         overrides.iter().flat_map(|o| {
             let mut v = Vec::new();
             array_lengths(&o.key, &o.value, &mut v);
@@ -428,6 +456,15 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
     check_resolved(&table, lengths, &locate, source, &doc.spans)?;
     scenario.validate().map_err(|e| locate_validation(e, &locate, source))?;
     Ok(scenario)
+}
+
+/// The controller kind of a resolved scenario table (`control.law.kind`).
+fn controller_kind(table: &toml::Table) -> ControllerKind {
+    let kind = lookup(table, "control.law.kind").and_then(|k| k.as_str());
+    [ControllerKind::Smc, ControllerKind::Ppasmc, ControllerKind::ComputedTorque]
+        .into_iter()
+        .find(|k| Some(k.as_str()) == kind)
+        .unwrap_or(ControllerKind::Ppasmc)
 }
 
 fn array_lengths(path: &str, v: &toml::Value, out: &mut Vec<(String, usize)>) {

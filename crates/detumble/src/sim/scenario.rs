@@ -4,7 +4,8 @@
 use crate::contact::ContactParams;
 use crate::control::impedance::ImpedanceParams;
 use crate::control::reference::Following;
-use crate::control::{BoundaryFn, Funnel, PpasmcGains, SmcGains};
+use crate::control::config::{old_spelling, OLD_SPELLINGS};
+use crate::control::{BoundaryFn, ControlLaw, Funnel, PpasmcConfig, PpasmcGains, SmcConfig, SmcGains};
 use crate::error::{num, Error, Result};
 use crate::robot::RobotParams;
 use crate::target::TargetParams;
@@ -35,15 +36,7 @@ impl Default for BaseControl {
     }
 }
 
-/// Which tracking controller drives the arms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerKind {
-    /// The sliding-mode baseline.
-    Smc,
-    /// Prescribed-performance adaptive sliding-mode control.
-    Ppasmc,
-}
+pub use crate::control::ControllerKind;
 
 /// Which model estimate of each DOF's inertia the controllers start from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -58,30 +51,16 @@ pub enum BetaEstimate {
     Diagonal,
 }
 
-/// Controller settings (paper Table 4).
+/// Controller settings (paper Table 4): the control law with its gains, and the settings
+/// every law shares. Reads the old flat spelling too (`control.kind`, `control.smc_arm`, ...;
+/// see [`crate::control::config`]); writes the new one.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "RawControl")]
 pub struct ControlParams {
-    /// `smc` or `ppasmc`.
-    pub kind: ControllerKind,
     /// Controller sample period [s] for the sampled integrators (zero-order hold; default
     /// 1e-3). The continuous integrators (the default `bdf2`, `rosenbrock2`, `linearly_implicit`)
     /// evaluate the controllers at every plant step instead and ignore it.
     pub dt: f64,
-    /// SMC gains of the seven arm joints.
-    pub smc_arm: SmcGains,
-    /// SMC gains of the effector drive `x_c`.
-    pub smc_claw: SmcGains,
-    /// PPASMC gains of the seven arm joints.
-    pub ppasmc_arm: PpasmcGains,
-    /// PPASMC gains of the effector drive.
-    pub ppasmc_claw: PpasmcGains,
-    /// Performance boundary of the arm joints [rad] (Table 4 `p_arm`).
-    pub boundary_arm: BoundaryFn,
-    /// Performance boundary of the effector drive [m] (Table 4 `p_claw`).
-    pub boundary_claw: BoundaryFn,
-    /// Funnel scales and clamp margin.
-    pub funnel: Funnel,
     /// How the wrist follows the coning face.
     pub following: Following,
     /// `true` (default): the wrist reference is computed from the measured orientation of
@@ -91,28 +70,104 @@ pub struct ControlParams {
     /// Time constant of the first-order filter on the measured normal force fed to the
     /// impedance loop [s] (0: unfiltered; default 0.02).
     pub force_filter: f64,
-    /// Initial inertia estimates (`beta_bar` of SMC, `beta_hat(0)` of PPASMC); the paper's
-    /// `diagonal` by default. With a sampled (zero-order-hold) integrator use `apparent`.
+    /// Initial inertia estimates (`beta_bar` of SMC, `beta_hat(0)` of PPASMC, computed torque's
+    /// inertia before its first update); the paper's `diagonal` by default. With a sampled
+    /// (zero-order-hold) integrator use `apparent`.
     pub beta_estimate: BetaEstimate,
+    /// The control law and its gains (`[control.law]`, tagged by `kind`; default PPASMC with
+    /// Table 4's gains).
+    pub law: ControlLaw,
 }
 
 impl Default for ControlParams {
     fn default() -> Self {
         ControlParams {
-            kind: ControllerKind::Ppasmc,
             dt: 1e-3,
-            smc_arm: SmcGains::default(),
-            smc_claw: SmcGains::default(),
-            ppasmc_arm: PpasmcGains::default(),
-            ppasmc_claw: PpasmcGains::paper_claw(),
-            boundary_arm: BoundaryFn::PAPER_ARM,
-            boundary_claw: BoundaryFn::PAPER_CLAW,
-            funnel: Funnel::default(),
             following: Following::Orientation,
             wrist_on_measured_arm: true,
             force_filter: 0.02,
             beta_estimate: BetaEstimate::Diagonal,
+            law: ControlLaw::default(),
         }
+    }
+}
+
+/// `[control]` as written: the new fields and the old flat ones (all optional).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControl {
+    law: Option<ControlLaw>,
+    dt: Option<f64>,
+    following: Option<Following>,
+    wrist_on_measured_arm: Option<bool>,
+    force_filter: Option<f64>,
+    beta_estimate: Option<BetaEstimate>,
+    // the old spelling
+    kind: Option<ControllerKind>,
+    smc_arm: Option<SmcGains>,
+    smc_claw: Option<SmcGains>,
+    ppasmc_arm: Option<PpasmcGains>,
+    ppasmc_claw: Option<PpasmcGains>,
+    boundary_arm: Option<BoundaryFn>,
+    boundary_claw: Option<BoundaryFn>,
+    funnel: Option<Funnel>,
+}
+
+impl TryFrom<RawControl> for ControlParams {
+    type Error = String;
+
+    fn try_from(r: RawControl) -> std::result::Result<Self, String> {
+        let d = ControlParams::default();
+        let old = [
+            r.kind.is_some(),
+            r.smc_arm.is_some(),
+            r.smc_claw.is_some(),
+            r.ppasmc_arm.is_some(),
+            r.ppasmc_claw.is_some(),
+            r.boundary_arm.is_some(),
+            r.boundary_claw.is_some(),
+            r.funnel.is_some(),
+        ];
+        let law = match (r.law, old.iter().position(|&x| x)) {
+            (Some(law), None) => law,
+            (None, None) => d.law,
+            (Some(_), Some(i)) => {
+                let (o, n, _) = OLD_SPELLINGS[i];
+                return Err(format!(
+                    "control.{o} (the old spelling of control.law.{n}) beside [control.law]: write only \
+                     [control.law]"
+                ));
+            }
+            (None, Some(_)) => {
+                // the old spelling: every given table must belong to the chosen kind
+                let kind = r.kind.unwrap_or(ControllerKind::Ppasmc);
+                for (i, _) in old.iter().enumerate().filter(|(_, &x)| x) {
+                    old_spelling(&format!("control.{}", OLD_SPELLINGS[i].0), kind)?;
+                }
+                match ControlLaw::default_for(kind) {
+                    ControlLaw::Smc(c) => ControlLaw::Smc(SmcConfig {
+                        arm: r.smc_arm.unwrap_or(c.arm),
+                        claw: r.smc_claw.unwrap_or(c.claw),
+                    }),
+                    ControlLaw::Ppasmc(c) => ControlLaw::Ppasmc(PpasmcConfig {
+                        arm: r.ppasmc_arm.unwrap_or(c.arm),
+                        claw: r.ppasmc_claw.unwrap_or(c.claw),
+                        boundary_arm: r.boundary_arm.unwrap_or(c.boundary_arm),
+                        boundary_claw: r.boundary_claw.unwrap_or(c.boundary_claw),
+                        funnel: r.funnel.unwrap_or(c.funnel),
+                    }),
+                    other => other,
+                }
+            }
+        };
+        Ok(ControlParams {
+            law,
+            dt: r.dt.unwrap_or(d.dt),
+            following: r.following.unwrap_or(d.following),
+            wrist_on_measured_arm: r.wrist_on_measured_arm.unwrap_or(d.wrist_on_measured_arm),
+            force_filter: r.force_filter.unwrap_or(d.force_filter),
+            beta_estimate: r.beta_estimate.unwrap_or(d.beta_estimate),
+        })
     }
 }
 
@@ -300,17 +355,7 @@ impl Scenario {
         }
         self.contact.validate()?;
         self.impedance.validate("impedance")?;
-        // every table is checked, used by this run or not, so that a file never carries a bad
-        // value silently (e.g. SMC gains in a PPASMC run)
-        let c = &self.control;
-        c.smc_arm.validate("control.smc_arm")?;
-        c.smc_claw.validate("control.smc_claw")?;
-        c.ppasmc_arm.validate("control.ppasmc_arm")?;
-        c.ppasmc_claw.validate("control.ppasmc_claw")?;
-        for (name, b) in [("control.boundary_arm", &c.boundary_arm), ("control.boundary_claw", &c.boundary_claw)] {
-            b.validate().map_err(|(f, r)| bad(&format!("{name}.{f}"), r))?;
-        }
-        c.funnel.validate().map_err(|(f, r)| bad(&format!("control.funnel.{f}"), r))?;
+        self.control.law.validate("control.law")?;
         crate::files::check_run_name("name", &self.name)?;
         if self.description.chars().count() > 1000 {
             return Err(bad("description", "must be at most 1000 characters"));
