@@ -202,7 +202,11 @@ impl PyScenario {
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, duration={} s, dt={} s, integrator={:?}, controller={:?})",
-            self.inner.name, self.inner.duration, self.inner.dt, self.inner.integrator, self.inner.control.law.kind()
+            self.inner.name,
+            self.inner.duration,
+            self.inner.dt,
+            self.inner.integrator,
+            self.inner.control.law.kind()
         )
     }
 }

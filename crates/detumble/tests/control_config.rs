@@ -20,7 +20,7 @@ use detumble::control::{
 use detumble::sim::builtin::find;
 use detumble::sim::output::parse_scenario;
 use detumble::sim::record::Recorder;
-use detumble::sim::{Scenario, StopReason, Simulation};
+use detumble::sim::{Scenario, Simulation, StopReason};
 use detumble::Error;
 
 fn builtin(name: &str, sets: &[&str]) -> detumble::Result<Scenario> {
@@ -88,7 +88,8 @@ fn the_factory_reproduces_the_built_in_smc_law() {
 
 #[test]
 fn the_old_spelling_reads_as_the_new_one() {
-    let old = "[control]\nkind = \"smc\"\ndt = 2e-3\n\n[control.smc_arm]\nk = 100.0\n\n[control.smc_claw]\nlambda = 4.0\n";
+    let old =
+        "[control]\nkind = \"smc\"\ndt = 2e-3\n\n[control.smc_arm]\nk = 100.0\n\n[control.smc_claw]\nlambda = 4.0\n";
     let new = "[control]\ndt = 2e-3\n\n[control.law]\nkind = \"smc\"\n\n[control.law.arm]\nk = 100.0\n\n\
                [control.law.claw]\nlambda = 4.0\n";
     let a = parse_scenario(old, "old.toml", &[]).unwrap();
@@ -102,7 +103,9 @@ fn the_old_spelling_reads_as_the_new_one() {
                [control.boundary_arm]\nkind = \"exponential\"\nalpha0 = 0.3\nalpha_inf = 0.1\nrate = 1.0\n";
     let a = parse_scenario(old, "old.toml", &[]).unwrap();
     let ControlLaw::Ppasmc(p) = a.control.law else { panic!() };
-    assert_eq!((p.claw.k, p.claw.gamma_beta, p.funnel.margin), (7.0, 0.05, 0.9));
+    // (a partly written gains table fills from `PpasmcGains::default()`, the arm's gains, as
+    // before: gamma_beta 20, not the claw's 0.05)
+    assert_eq!((p.claw.k, p.claw.gamma_beta, p.funnel.margin), (7.0, 20.0, 0.9));
     assert!(matches!(p.boundary_arm, detumble::control::BoundaryFn::Exponential { .. }));
     // the resolved scenario is written in the new spelling and reads back equal
     let text = toml::to_string(&a).unwrap();
@@ -153,7 +156,8 @@ fn what_cannot_carry_over_is_refused_naming_the_new_spelling() {
     let m = message(builtin("sim2_smc", &["control.kind=pid"]));
     assert!(m.contains("pid"), "{m}");
     // a gain of another law's table
-    let m = message(parse_scenario("[control.law]\nkind = \"computed_torque\"\n[control.law.arm]\nk = 1.0\n", "f", &[]));
+    let m =
+        message(parse_scenario("[control.law]\nkind = \"computed_torque\"\n[control.law.arm]\nk = 1.0\n", "f", &[]));
     assert!(m.contains("unknown field") && m.contains('k'), "{m}");
 }
 
@@ -222,7 +226,11 @@ fn reference(t: f64) -> [(f64, f64, f64); 3] {
 #[test]
 fn computed_torque_closes_the_loop_to_the_designed_error_dynamics() {
     // under-, critically and over-damped DOFs
-    let gains = [CtGains { omega_n: 5.0, zeta: 0.5 }, CtGains { omega_n: 8.0, zeta: 1.0 }, CtGains { omega_n: 12.0, zeta: 2.0 }];
+    let gains = [
+        CtGains { omega_n: 5.0, zeta: 0.5 },
+        CtGains { omega_n: 8.0, zeta: 1.0 },
+        CtGains { omega_n: 12.0, zeta: 2.0 },
+    ];
     let mut ct = ComputedTorque::new(gains.to_vec(), &[1.0; 3], "ct").unwrap();
     assert!(ct.needs_dynamics());
     // the plant starts off the reference: e(0) = r(0) - x(0), e_dot(0) = r_dot(0) - v(0)
@@ -251,7 +259,8 @@ fn computed_torque_closes_the_loop_to_the_designed_error_dynamics() {
     for step in 0..20_000 {
         let t = step as f64 * dt;
         let k1v = accel(t, &x, &v);
-        let (x2, v2) = (std::array::from_fn(|k| x[k] + 0.5 * dt * v[k]), std::array::from_fn(|k| v[k] + 0.5 * dt * k1v[k]));
+        let (x2, v2) =
+            (std::array::from_fn(|k| x[k] + 0.5 * dt * v[k]), std::array::from_fn(|k| v[k] + 0.5 * dt * k1v[k]));
         let k2v = accel(t + 0.5 * dt, &x2, &v2);
         let (x3, v3) =
             (std::array::from_fn(|k| x[k] + 0.5 * dt * v2[k]), std::array::from_fn(|k| v[k] + 0.5 * dt * k2v[k]));

@@ -84,7 +84,11 @@ impl ComputedTorque {
     pub fn new(gains: Vec<CtGains>, beta: &[f64], prefix: &str) -> Result<Self> {
         let n = gains.len();
         if beta.len() != n {
-            return Err(Error::DimensionMismatch { quantity: format!("{prefix}.beta"), expected: n, found: beta.len() });
+            return Err(Error::DimensionMismatch {
+                quantity: format!("{prefix}.beta"),
+                expected: n,
+                found: beta.len(),
+            });
         }
         for (k, g) in gains.iter().enumerate() {
             g.validate(&format!("{prefix}[{k}]"))?;

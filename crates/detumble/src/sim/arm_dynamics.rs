@@ -22,9 +22,11 @@ impl DynamicsProbe {
         n: usize,
         mut controllers: impl Iterator<Item = &'a (dyn JointController + Send + 'a)>,
     ) -> Option<Self> {
-        controllers
-            .any(|c| c.needs_dynamics())
-            .then(|| DynamicsProbe { data: Data::new(model), mass: vec![0.0; n * n], bias: vec![0.0; n] })
+        controllers.any(|c| c.needs_dynamics()).then(|| DynamicsProbe {
+            data: Data::new(model),
+            mass: vec![0.0; n * n],
+            bias: vec![0.0; n],
+        })
     }
 
     /// Evaluates `M(q)` and `h(q, v)` of the reduced dynamics (no contact forces) at the reduced

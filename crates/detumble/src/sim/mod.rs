@@ -26,7 +26,6 @@ use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip}
 use crate::control::impedance::{drive_reference, Impedance};
 use crate::control::reference::{Following, PoseGoal, Quintic, WristFollowing};
 use crate::control::JointController;
-use arm_dynamics::DynamicsProbe;
 use crate::dynamics::{
     aba, forward_kinematics, point_jacobian, reduced_dynamics, reduced_dynamics_on_kinematics,
     reduced_forward_dynamics, Data,
@@ -38,6 +37,7 @@ use crate::model::Joint;
 use crate::robot::ik::{solve_dls, IkGoal};
 use crate::robot::Robot;
 use crate::target::Target;
+use arm_dynamics::DynamicsProbe;
 use record::Recorder;
 
 /// Why a run stopped early.

@@ -2,9 +2,9 @@
 //! Unknown keys are rejected; [`Scenario::validate`] names the field at fault.
 
 use crate::contact::ContactParams;
+use crate::control::config::{old_spelling, OLD_SPELLINGS};
 use crate::control::impedance::ImpedanceParams;
 use crate::control::reference::Following;
-use crate::control::config::{old_spelling, OLD_SPELLINGS};
 use crate::control::{BoundaryFn, ControlLaw, Funnel, PpasmcConfig, PpasmcGains, SmcConfig, SmcGains};
 use crate::error::{num, Error, Result};
 use crate::robot::RobotParams;
