@@ -43,19 +43,13 @@ impl ControllerKind {
 }
 
 /// SMC gains (paper Table 4).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct SmcConfig {
     /// Gains of the seven arm joints (unit of `s`: rad/s).
     pub arm: SmcGains,
     /// Gains of the effector drive `x_c` (unit of `s`: m/s).
     pub claw: SmcGains,
-}
-
-impl Default for SmcConfig {
-    fn default() -> Self {
-        SmcConfig { arm: SmcGains::default(), claw: SmcGains::default() }
-    }
 }
 
 /// PPASMC gains and funnels (paper Table 4).
