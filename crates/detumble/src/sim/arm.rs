@@ -2,10 +2,10 @@
 //! references and held commands, and the set-up constants of the reference generator.
 
 use super::placement::contact_face;
-use super::scenario::{BetaEstimate, ControlParams, ControllerKind, Scenario};
+use super::scenario::{BetaEstimate, Scenario};
 use crate::control::impedance::Impedance;
 use crate::control::reference::WristFollowing;
-use crate::control::{JointController, Ppasmc, Smc};
+use crate::control::JointController;
 use crate::dynamics::{point_jacobian, Data};
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Transform, Vec3};
@@ -83,31 +83,6 @@ impl ArmControl {
     }
 }
 
-/// The arm's joint controller from the scenario's `[control]` table, with the model estimates
-/// `beta` [kg m^2; kg] of its 8 coordinates; `prefix` names it in errors.
-pub(crate) fn build_controller(
-    ctl: &ControlParams,
-    beta: Vec<f64>,
-    prefix: &str,
-) -> Result<Box<dyn JointController + Send>> {
-    Ok(match ctl.kind {
-        ControllerKind::Smc => {
-            let mut g = vec![ctl.smc_arm; 7];
-            g.push(ctl.smc_claw);
-            Box::new(Smc::new(g, beta, prefix)?)
-        }
-        ControllerKind::Ppasmc => {
-            let mut g = vec![ctl.ppasmc_arm; 7];
-            g.push(ctl.ppasmc_claw);
-            let mut b = vec![ctl.boundary_arm; 7];
-            b.push(ctl.boundary_claw);
-            let c = Ppasmc::new(g, b, ctl.funnel, beta, prefix)?;
-            c.check_initial(0.0, &[0.0; 8], prefix)?;
-            Box::new(c)
-        }
-    })
-}
-
 /// The two arms' control state at the initial configuration `q` (kinematics of `q` in
 /// `rdata`, reduced dynamics of `q` at rest in its mass matrix): model estimates, controllers,
 /// wrist following, held joints and the undeformable effector's approach direction.
@@ -130,7 +105,7 @@ pub(crate) fn build_arms(
         };
         let beta_arr: [f64; 8] = std::array::from_fn(|k| beta[k]);
         let prefix = format!("control (arm {})", a + 1);
-        let controller = build_controller(ctl, beta, &prefix)?;
+        let controller = crate::control::build(&ctl.law, &beta, &prefix)?;
         let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
         let face = contact_face(target, a);
         let wrist = WristFollowing {

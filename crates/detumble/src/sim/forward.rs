@@ -196,6 +196,10 @@ impl Forward<'_> {
         let w = &mut *self.work;
         let wt = &w.tdata.world_from_body[0];
         let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
+        let dynamics = &mut self.ctl.dynamics;
+        if let Some(p) = dynamics.as_mut() {
+            p.evaluate(&setup.robot.model, q, v);
+        }
         for (arm, idx) in self.ctl.arms.iter_mut().zip(&setup.robot.arms) {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
             // references: joints 1-4 held (or, undeformable, moving the palm along the hand
@@ -244,6 +248,9 @@ impl Forward<'_> {
             } else {
                 (plan.xc_desired, 0.0, 0.0)
             };
+            if let Some(p) = dynamics.as_mut() {
+                p.hand_over(&idx.dofs, arm.controller.as_mut());
+            }
             control_arm(arm, idx, q, v, t, sampled, external);
         }
     }

@@ -23,6 +23,7 @@ pub mod external;
 mod integrator;
 pub mod state;
 mod access;
+mod arm_dynamics;
 
 pub use external::{ExternalController, Observation};
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
@@ -155,6 +156,8 @@ pub(crate) struct Control {
     pub(crate) arms: Vec<ArmControl>,
     pub(crate) external: Option<Box<dyn ExternalController>>,
     pub(crate) observation: Observation,
+    /// the dynamics handed to controllers that ask for them (none for SMC and PPASMC)
+    pub(crate) dynamics: Option<arm_dynamics::DynamicsProbe>,
 }
 
 /// A running simulation: immutable models, caller-visible state, preallocated workspaces.
@@ -205,6 +208,8 @@ impl Simulation {
         red.expand_q(&q, &mut q_tree);
         forward_kinematics(model, &mut rdata, &q_tree, None, None);
         let arms = arm::build_arms(&scenario, &robot, &target, &world_from_target0, &q, &rdata, &m_inv)?;
+        let dynamics =
+            arm_dynamics::DynamicsProbe::for_controllers(model, 8, arms.iter().map(|a| a.controller.as_ref()));
         let base = &model.bodies()[0];
         let b = scenario.base;
         let base_hold = b.hold.then(|| BaseHold {
@@ -250,7 +255,7 @@ impl Simulation {
                 f_robot: vec![Force::ZERO; model.nb()],
                 rdata,
             },
-            ctl: Control { arms, external: None, observation: Observation::new(n_tips) },
+            ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics },
             integrator,
             setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
         })
