@@ -1,10 +1,15 @@
-//! The tumbling target: a free rigid box, optionally with box-shaped appendages (solar panels),
-//! torque-free unless the contact pushes it (paper Sec. 2.1, Table 4).
+//! The tumbling target: a free rigid body, a box (the paper's, Sec. 2.1, Table 4) or a circular
+//! cylinder (a spent rocket body), optionally with box-shaped appendages (solar panels),
+//! torque-free unless the contact pushes it; and the contact patch each hand presses on.
 //!
 //! The target is its own one-body [`Model`] with a free joint, so the same kinematics and ABA
-//! serve it; its body frame is at the centre of the main box, axes along its edges.
+//! serve it; its body frame is at the centre of the main body, axes along a box's edges or, for a
+//! cylinder, `z` along its axis. The contact geometry is a list of [`Part`]s (main body first,
+//! then the panels) that `contact::detect` queries; the patch of arm `a` and its first two time
+//! derivatives come from [`Target::patch`] (see `docs/contact.md`, "Contact patches").
 
 use crate::error::{Error, Result};
+use crate::math::so3::quat_to_matrix;
 use crate::math::{Mat3, SpatialInertia, Transform, Vec3};
 use crate::model::{Joint, Model, ModelBuilder};
 use serde::{Deserialize, Serialize};
@@ -21,17 +26,94 @@ pub struct Panel {
     pub center: [f64; 3],
 }
 
+/// Shape of the target's main body (the scenario's `target.shape`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetShape {
+    /// A box with edges `size` along body x, y, z [m] (default; with `panels`: box with panels).
+    #[default]
+    Box,
+    /// A solid circular cylinder along body z: diameter `size[0] = size[1]`, length `size[2]` [m].
+    Cylinder,
+}
+
+/// The named contact face or patch of arm 1 (the scenario's `target.contact_face`); arm 2
+/// presses the opposite one (`"-y"` for `"+y"`, the opposite side for `"side"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ContactFace {
+    /// The box face of outward normal +x, centre `(size[0]/2, 0, 0)` body.
+    #[serde(rename = "+x")]
+    PlusX,
+    /// The box face of outward normal -x.
+    #[serde(rename = "-x")]
+    MinusX,
+    /// The box face of outward normal +y (default: the paper's contact face).
+    #[default]
+    #[serde(rename = "+y")]
+    PlusY,
+    /// The box face of outward normal -y.
+    #[serde(rename = "-y")]
+    MinusY,
+    /// The box face, or cylinder cap, of outward normal +z.
+    #[serde(rename = "+z")]
+    PlusZ,
+    /// The box face, or cylinder cap, of outward normal -z.
+    #[serde(rename = "-z")]
+    MinusZ,
+    /// A cylinder's curved side: the side point facing the hand, `n = normalize(d - (d.a) a)`
+    /// with `a` the axis (world) and `d` the arm's approach direction (body +y at t = 0 for
+    /// arm 1, -y for arm 2, fixed in world), so the patch follows the axis' coning, not the spin.
+    #[serde(rename = "side")]
+    Side,
+}
+
+impl ContactFace {
+    /// The name written in a scenario (`"+y"`, `"side"`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactFace::PlusX => "+x",
+            ContactFace::MinusX => "-x",
+            ContactFace::PlusY => "+y",
+            ContactFace::MinusY => "-y",
+            ContactFace::PlusZ => "+z",
+            ContactFace::MinusZ => "-z",
+            ContactFace::Side => "side",
+        }
+    }
+
+    /// The flat face's body axis (0, 1, 2) and outward sign (+1, -1); `None` for the side.
+    pub fn axis_sign(self) -> Option<(usize, f64)> {
+        match self {
+            ContactFace::PlusX => Some((0, 1.0)),
+            ContactFace::MinusX => Some((0, -1.0)),
+            ContactFace::PlusY => Some((1, 1.0)),
+            ContactFace::MinusY => Some((1, -1.0)),
+            ContactFace::PlusZ => Some((2, 1.0)),
+            ContactFace::MinusZ => Some((2, -1.0)),
+            ContactFace::Side => None,
+        }
+    }
+}
+
 /// Target parameters (the scenario file's `[target]` table). Degrees only here, at the edge.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TargetParams {
-    /// Mass of the main box [kg] (paper Table 4: 500).
+    /// Shape of the main body (default `"box"`).
+    pub shape: TargetShape,
+    /// Mass of the main body [kg] (paper Table 4: 500).
     pub mass: f64,
-    /// Edge lengths of the main box along body x, y, z [m] (paper: 1 x 1 x 1).
+    /// Box: edge lengths along body x, y, z [m] (paper: 1 x 1 x 1); cylinder: its bounding box,
+    /// diameter, diameter, length [m].
     pub size: [f64; 3],
-    /// Principal moments of the main box about its centre [kg m^2]; `None`: a solid
-    /// homogeneous box, `m (b^2 + c^2) / 12` etc.
+    /// Principal moments of the main body about its centre [kg m^2]; `None`: a solid
+    /// homogeneous box, `m (b^2 + c^2) / 12` etc., or cylinder, `m (3 r^2 + L^2) / 12` (x, y)
+    /// and `m r^2 / 2` (z).
     pub inertia: Option<[f64; 3]>,
+    /// The contact face of arm 1 (default `"+y"`; arm 2 presses the opposite one): `"+x"`,
+    /// `"-x"`, `"+y"`, `"-y"`, `"+z"`, `"-z"` for a box, `"side"`, `"+z"`, `"-z"` (caps) for a
+    /// cylinder.
+    pub contact_face: ContactFace,
     /// Initial position of the body origin (main box centre), world frame [m] (paper: [6, 0, 0]).
     pub position: [f64; 3],
     /// Initial attitude as roll, pitch, yaw (URDF convention) [deg].
@@ -48,6 +130,8 @@ pub struct TargetParams {
 impl Default for TargetParams {
     fn default() -> Self {
         TargetParams {
+            shape: TargetShape::Box,
+            contact_face: ContactFace::PlusY,
             mass: 500.0,
             size: [1.0, 1.0, 1.0],
             inertia: None,
@@ -66,6 +150,65 @@ pub fn box_inertia(mass: f64, size: &[f64; 3]) -> [f64; 3] {
     [mass * (b * b + c * c) / 12.0, mass * (a * a + c * c) / 12.0, mass * (a * a + b * b) / 12.0]
 }
 
+/// Solid circular cylinder inertia about its centre, axis along z: `m (3 r^2 + L^2) / 12`
+/// (x, y) and `m r^2 / 2` (z) [kg m^2], for radius `r` [m] and length `L` [m].
+pub fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> [f64; 3] {
+    let t = mass * (3.0 * radius * radius + length * length) / 12.0;
+    [t, t, 0.5 * mass * radius * radius]
+}
+
+/// A convex solid in its own frame (centred at its origin, axes along the target body axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solid {
+    /// A box of half-extents `half` [m].
+    Box {
+        /// Half-extents along x, y, z [m].
+        half: Vec3,
+    },
+    /// A circular cylinder along z.
+    Cylinder {
+        /// Radius [m].
+        radius: f64,
+        /// Half of its length [m].
+        half_length: f64,
+    },
+}
+
+/// A solid fixed on the target body: the main body or a panel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Part {
+    /// Centre of the solid in the target body frame [m].
+    pub center: Vec3,
+    /// Its shape.
+    pub solid: Solid,
+}
+
+impl Part {
+    /// A box part of half-extents `half` [m] centred at `center` (body frame) [m].
+    pub fn cuboid(center: Vec3, half: Vec3) -> Self {
+        Part { center, solid: Solid::Box { half } }
+    }
+}
+
+/// A contact patch, world frame: the point and outward unit normal a hand presses on, with
+/// their first two time derivatives (the target's own accelerations neglected: constant
+/// twist).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Patch {
+    /// Patch point [m].
+    pub point: Vec3,
+    /// Its velocity [m/s].
+    pub velocity: Vec3,
+    /// Its acceleration [m/s^2].
+    pub acceleration: Vec3,
+    /// Outward unit normal.
+    pub normal: Vec3,
+    /// Its rate [1/s].
+    pub normal_rate: Vec3,
+    /// Its second derivative [1/s^2].
+    pub normal_acc: Vec3,
+}
+
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Error {
     Error::InvalidParameter { field: field.into(), reason: reason.into() }
 }
@@ -75,8 +218,15 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Error {
 pub struct Target {
     /// One-body model with a free joint (`nq = 7`, `nv = 6`).
     pub model: Model,
-    /// Half-extents of the main box [m], centred at the body origin.
+    /// Shape of the main body, centred at the body origin.
+    pub shape: Solid,
+    /// Half-extents of the main body's bounding box [m] (a box's own; for a cylinder
+    /// `(r, r, L/2)`), centred at the body origin.
     pub half_size: Vec3,
+    /// Arm 1's contact face (arm 2 presses the opposite one).
+    pub contact_face: ContactFace,
+    /// Arm 1's approach direction for a `"side"` patch: body +y at t = 0, world (unit).
+    pub side_direction: Vec3,
     /// Panels: (centre in body frame [m], half-extents [m]).
     pub panel_boxes: Vec<(Vec3, Vec3)>,
     /// Initial configuration `[x y z qw qx qy qz]`.
@@ -102,13 +252,44 @@ impl TargetParams {
                 return Err(invalid(format!("target.size[{k}]"), format!("must be positive, got {s} m")));
             }
         }
+        let half = Vec3::from(self.size) * 0.5;
+        let shape = match self.shape {
+            TargetShape::Box => Solid::Box { half },
+            TargetShape::Cylinder => {
+                if self.size[0] != self.size[1] {
+                    return Err(invalid(
+                        "target.size[1]",
+                        format!(
+                            "a cylinder's size is [diameter, diameter, length]: size[1] = {} m must equal size[0] = {} m",
+                            self.size[1], self.size[0]
+                        ),
+                    ));
+                }
+                Solid::Cylinder { radius: half.x, half_length: half.z }
+            }
+        };
+        let face_ok = match (self.shape, self.contact_face.axis_sign()) {
+            (TargetShape::Box, Some(_)) | (TargetShape::Cylinder, None) | (TargetShape::Cylinder, Some((2, _))) => true,
+            _ => false,
+        };
+        if !face_ok {
+            let allowed = match self.shape {
+                TargetShape::Box => "a box's faces are \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\"",
+                TargetShape::Cylinder => "a cylinder's patches are \"side\", \"+z\", \"-z\" (caps)",
+            };
+            return Err(invalid(
+                "target.contact_face",
+                format!("\"{}\" is not a face of this shape: {allowed}", self.contact_face.name()),
+            ));
+        }
         finite3("target.position", &self.position)?;
         finite3("target.attitude_rpy_deg", &self.attitude_rpy_deg)?;
         finite3("target.velocity", &self.velocity)?;
         finite3("target.omega_deg", &self.omega_deg)?;
-        let ib = match self.inertia {
-            Some(i) => i,
-            None => box_inertia(self.mass, &self.size),
+        let ib = match (self.inertia, self.shape) {
+            (Some(i), _) => i,
+            (None, TargetShape::Box) => box_inertia(self.mass, &self.size),
+            (None, TargetShape::Cylinder) => cylinder_inertia(self.mass, half.x, self.size[2]),
         };
         let main = SpatialInertia::from_com(self.mass, Vec3::zeros(), Mat3::from_diagonal(&Vec3::from(ib)));
         main.check_physical().map_err(|r| invalid("target.inertia", r))?;
@@ -140,7 +321,10 @@ impl TargetParams {
         let vb = rot.transpose() * Vec3::from(self.velocity);
         Ok(Target {
             model,
-            half_size: Vec3::from(self.size) * 0.5,
+            shape,
+            half_size: half,
+            contact_face: self.contact_face,
+            side_direction: quat_to_matrix(&quat) * Vec3::y(),
             panel_boxes,
             q0: [self.position[0], self.position[1], self.position[2], quat[0], quat[1], quat[2], quat[3]],
             v0: [w.x, w.y, w.z, vb.x, vb.y, vb.z],
@@ -154,10 +338,53 @@ impl Target {
         &self.model.bodies()[0].inertia
     }
 
-    /// Corner points of the main box and of every panel, body frame [m].
+    /// The contact geometry: the main body, then the panels (body frame).
+    pub fn parts(&self) -> Vec<Part> {
+        let mut out = vec![Part { center: Vec3::zeros(), solid: self.shape }];
+        out.extend(self.panel_boxes.iter().map(|&(c, h)| Part::cuboid(c, h)));
+        out
+    }
+
+    /// The contact patch of arm `arm` (0: [`Target::contact_face`], else the opposite one) and
+    /// its first two time derivatives, world frame, at the target pose `world_from_target` and
+    /// body twist `vt = [omega_body; v_body]` [rad/s, m/s], the target's accelerations
+    /// neglected. A flat face: its centre and normal, fixed on the body. A cylinder's side: the
+    /// side point facing the arm's approach direction `d`, fixed in world,
+    /// `n = normalize(d - (d.a) a)` and `c = o + r n` with `a` the axis and `o` the centre.
+    pub fn patch(&self, arm: usize, world_from_target: &Transform, vt: &[f64; 6]) -> Patch {
+        let wt = world_from_target;
+        let s = if arm == 0 { 1.0 } else { -1.0 };
+        let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
+        let v_origin = wt.rot * Vec3::new(vt[3], vt[4], vt[5]);
+        let Some((k, sign)) = self.contact_face.axis_sign() else {
+            return side_patch(&self.shape, &(self.side_direction * s), wt, &omega_w, &v_origin);
+        };
+        // a flat face, fixed on the body: every derivative from the rigid motion
+        let s = s * sign;
+        let mut e = Vec3::zeros();
+        e[k] = s;
+        let n = wt.rot * e;
+        let nd = omega_w.cross(&n);
+        let ndd = omega_w.cross(&nd);
+        let mut p = Vec3::zeros();
+        p[k] = s * self.half_size[k];
+        let r = wt.rot * p;
+        Patch {
+            point: wt.trans + r,
+            velocity: v_origin + omega_w.cross(&r),
+            acceleration: omega_w.cross(&omega_w.cross(&r)),
+            normal: n,
+            normal_rate: nd,
+            normal_acc: ndd,
+        }
+    }
+
+    /// Points whose hull bounds the target, body frame [m]: the corners of the main box (or
+    /// 32 points on the rims of a cylinder, the circumscribed 16-gon at each end) and of every
+    /// panel.
     pub fn corners(&self) -> Vec<Vec3> {
         let mut out = Vec::new();
-        let mut push_box = |c: Vec3, h: Vec3| {
+        let push_box = |out: &mut Vec<Vec3>, c: Vec3, h: Vec3| {
             for sx in [-1.0, 1.0] {
                 for sy in [-1.0, 1.0] {
                     for sz in [-1.0, 1.0] {
@@ -166,10 +393,62 @@ impl Target {
                 }
             }
         };
-        push_box(Vec3::zeros(), self.half_size);
+        match self.shape {
+            Solid::Box { half } => push_box(&mut out, Vec3::zeros(), half),
+            Solid::Cylinder { radius, half_length } => {
+                // vertices of the circumscribed 16-gon: its hull contains the cylinder
+                let rv = radius / (std::f64::consts::PI / 16.0).cos();
+                for z in [-half_length, half_length] {
+                    for j in 0..16 {
+                        let phi = std::f64::consts::TAU * j as f64 / 16.0;
+                        out.push(Vec3::new(rv * phi.cos(), rv * phi.sin(), z));
+                    }
+                }
+            }
+        }
         for (c, h) in &self.panel_boxes {
-            push_box(*c, *h);
+            push_box(&mut out, *c, *h);
         }
         out
+    }
+}
+
+/// The side patch of a cylinder (or, for a box, the same construction about its z axis) for
+/// the approach direction `d` (world, unit): `u = d - (d.a) a`, `n = u / |u|`, `c = o + r n`,
+/// with `a_dot = omega x a`, `a_ddot = omega x a_dot`, `o_dot = v`, `o_ddot = 0`. Where `d` is
+/// (nearly) along the axis the patch is undefined; then `n` is the axis' nearest perpendicular
+/// to `d` held still (zero rates).
+fn side_patch(shape: &Solid, d: &Vec3, wt: &Transform, omega: &Vec3, v: &Vec3) -> Patch {
+    let radius = match *shape {
+        Solid::Cylinder { radius, .. } => radius,
+        Solid::Box { half } => half.x,
+    };
+    let a = wt.rot * Vec3::z();
+    let ad = omega.cross(&a);
+    let add = omega.cross(&ad);
+    let (da, dad, dadd) = (d.dot(&a), d.dot(&ad), d.dot(&add));
+    let u = d - a * da;
+    let ud = -(a * dad + ad * da);
+    let udd = -(a * dadd + ad * (2.0 * dad) + add * da);
+    let s = u.norm();
+    let (n, nd, ndd) = if s > 1e-9 {
+        // u = s n: u' = s' n + s n', u'' = s'' n + 2 s' n' + s n''
+        let n = u / s;
+        let sd = n.dot(&ud);
+        let nd = (ud - n * sd) / s;
+        let sdd = nd.dot(&ud) + n.dot(&udd);
+        (n, nd, (udd - n * sdd - nd * (2.0 * sd)) / s)
+    } else {
+        let k = (0..3).min_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs())).unwrap_or(0);
+        let e = Vec3::ith(k, 1.0);
+        ((e - a * e.dot(&a)).normalize(), Vec3::zeros(), Vec3::zeros())
+    };
+    Patch {
+        point: wt.trans + n * radius,
+        velocity: v + nd * radius,
+        acceleration: ndd * radius,
+        normal: n,
+        normal_rate: nd,
+        normal_acc: ndd,
     }
 }

@@ -48,13 +48,13 @@
 //! 8. **Validation**: each bad parameter gives `Error::InvalidParameter` whose field and
 //!    `Display` name it (`contact.normal.stiffness`, `contact.friction.mu`, `tips[1].radius`).
 //!
-//! Also: panels built by `TargetParams` are contact boxes (`target_box` 1 and 2).
+//! Also: panels built by `TargetParams` are contact boxes (`target_part` 1 and 2), and `Target::parts` lists them.
 //!
 //! Run with `--nocapture` for the measured values.
 
 use detumble::configuration::{configuration_rate, normalize};
 use detumble::contact::{
-    detect, ContactMemory, ContactModel, ContactParams, ContactRecord, FrictionLaw, NormalLaw, TargetBox, Tip,
+    detect, ContactMemory, ContactModel, ContactParams, ContactRecord, FrictionLaw, NormalLaw, Tip,
 };
 use detumble::dynamics::{aba, forward_kinematics, Data};
 use detumble::integrator::Rk4;
@@ -62,7 +62,7 @@ use detumble::math::so3::{axis_angle, quat_to_matrix};
 use detumble::math::{Force, Mat3, Motion, SpatialInertia, Transform, Vec3};
 use detumble::model::random::Rng;
 use detumble::model::Joint;
-use detumble::target::{Panel, TargetParams};
+use detumble::target::{Panel, Part, Solid, TargetParams};
 use detumble::{Error, Model, ModelBuilder};
 
 // ---------------------------------------------------------------------------------------------
@@ -93,12 +93,12 @@ fn params(normal: NormalLaw, friction: FrictionLaw) -> ContactParams {
 }
 
 /// A contact model with one tip of radius `radius` at the origin of robot body 0.
-fn one_tip(p: ContactParams, radius: f64, boxes: Vec<TargetBox>) -> ContactModel {
+fn one_tip(p: ContactParams, radius: f64, boxes: Vec<Part>) -> ContactModel {
     ContactModel::new(p, vec![Tip { body: 0, center_body: Vec3::zeros(), radius }], boxes).unwrap()
 }
 
-fn cube(half: f64) -> Vec<TargetBox> {
-    vec![TargetBox { center: Vec3::zeros(), half: Vec3::repeat(half) }]
+fn cube(half: f64) -> Vec<Part> {
+    vec![Part::cuboid(Vec3::zeros(), Vec3::repeat(half))]
 }
 
 /// Result of evaluating a one-tip model once.
@@ -247,16 +247,14 @@ fn ball_state(p: Vec3, vel: Vec3, w: Vec3) -> (Vec<f64>, Vec<f64>) {
 
 /// A point in the target frame at a signed distance in `[-0.6 r, 0.2 r]` of a random face of
 /// `bx` measured from the sphere surface of radius `r`, over 95 % of that face.
-fn point_near_box(rng: &mut Rng, bx: &TargetBox, r: f64) -> Vec3 {
+fn point_near_box(rng: &mut Rng, bx: &Part, r: f64) -> Vec3 {
+    let Solid::Box { half } = bx.solid else { unreachable!("a box part") };
     let i = rng.below(3);
     let s = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
     let mut p = Vec3::zeros();
     for j in 0..3 {
-        p[j] = if j == i {
-            s * (bx.half[j] + r + rng.range(-0.6, 0.2) * r)
-        } else {
-            0.95 * rng.range(-1.0, 1.0) * bx.half[j]
-        };
+        p[j] =
+            if j == i { s * (half[j] + r + rng.range(-0.6, 0.2) * r) } else { 0.95 * rng.range(-1.0, 1.0) * half[j] };
     }
     bx.center + p
 }
@@ -265,8 +263,8 @@ fn point_near_box(rng: &mut Rng, bx: &TargetBox, r: f64) -> Vec3 {
 fn newtons_third_law_holds_about_every_point() {
     let mut rng = Rng::new(0xC0_47AC7);
     let boxes = vec![
-        TargetBox { center: Vec3::zeros(), half: Vec3::new(0.5, 0.4, 0.3) },
-        TargetBox { center: Vec3::new(1.2, 0.0, 0.05), half: Vec3::new(0.6, 0.01, 0.25) },
+        Part::cuboid(Vec3::zeros(), Vec3::new(0.5, 0.4, 0.3)),
+        Part::cuboid(Vec3::new(1.2, 0.0, 0.05), Vec3::new(0.6, 0.01, 0.25)),
     ];
     // four tips: two on body 0, one on body 2, one on body 3; body 1 carries none
     let tip_bodies = [0usize, 0, 2, 3];
@@ -376,8 +374,8 @@ fn above_top_face(x: f64, z: f64, d: f64) -> Transform {
     Transform::from_translation(Vec3::new(x, HALF[1] + RADIUS - d, z))
 }
 
-fn face_box() -> Vec<TargetBox> {
-    vec![TargetBox { center: Vec3::zeros(), half: Vec3::from(HALF) }]
+fn face_box() -> Vec<Part> {
+    vec![Part::cuboid(Vec3::zeros(), Vec3::from(HALF))]
 }
 
 #[test]
@@ -575,7 +573,7 @@ fn memory_latches_the_impact_speed_and_clears_on_separation() {
 fn friction_opposes_slip_and_stays_in_the_cone() {
     let mut rng = Rng::new(31);
     let box_half = Vec3::new(0.5, 0.4, 0.3);
-    let boxes = vec![TargetBox { center: Vec3::new(0.1, -0.2, 0.05), half: box_half }];
+    let boxes = vec![Part::cuboid(Vec3::new(0.1, -0.2, 0.05), box_half)];
     let (mut n_reg, mut n_stick, mut n_slip) = (0, 0, 0);
     let mut worst_dir = 0.0f64;
     for trial in 0..4000 {
@@ -900,10 +898,7 @@ fn bounce(law: NormalLaw, friction: FrictionLaw, dt: f64, t_end: f64) -> (f64, f
         cm: one_tip(
             params(law, friction),
             radius,
-            vec![
-                TargetBox { center: Vec3::new(-xw, 0.0, 0.0), half: wall },
-                TargetBox { center: Vec3::new(xw, 0.0, 0.0), half: wall },
-            ],
+            vec![Part::cuboid(Vec3::new(-xw, 0.0, 0.0), wall), Part::cuboid(Vec3::new(xw, 0.0, 0.0), wall)],
         ),
         // the walls' holder sits away from the origin, rotated, and does not move
         x_target: Transform::new(axis_angle(&Vec3::new(1.0, 2.0, -2.0).normalize(), 0.7), Vec3::new(6.0, -1.0, 2.0)),
@@ -1071,7 +1066,7 @@ fn sphere_box_matches_brute_force() {
         if trial % 10 == 0 {
             let centre = rand_vec(&mut rng, 1.0);
             let xt = xb.compose(&Transform::from_translation(-centre));
-            let cm = one_tip(ContactParams::default(), radius, vec![TargetBox { center: centre, half }]);
+            let cm = one_tip(ContactParams::default(), radius, vec![Part::cuboid(centre, half)]);
             let xtip = Transform::new(rng.rotation(), c);
             let ev = eval_one(&cm, &xtip, &Motion::ZERO, &xt, &rand_twist(&mut rng, 1.0, 1.0), &ContactMemory::new(1));
             // composing the offset rounds the box pose by ~1e-15 m more
@@ -1115,7 +1110,7 @@ fn stick_slip(load: f64, damping: f64, dt: f64, t_end: f64) -> StickSlipRun {
     let friction =
         FrictionLaw::StickSlip { mu_static: MU_S, mu_kinetic: MU_K, stiffness: K_T, damping, restick_speed: 1e-4 };
     // a face 10 m long, so that the sliding tip stays on it
-    let long = vec![TargetBox { center: Vec3::zeros(), half: Vec3::new(5.0, HALF[1], HALF[2]) }];
+    let long = vec![Part::cuboid(Vec3::zeros(), Vec3::new(5.0, HALF[1], HALF[2]))];
     let cm = one_tip(params(LINEAR, friction), RADIUS, long);
     let mut mem = ContactMemory::new(1);
     let xt = Transform::IDENTITY;
@@ -1217,7 +1212,7 @@ fn stick_slip_holds_below_the_static_limit_and_slides_above() {
 fn driven_sliding(v_drive: f64, damping: f64) -> (f64, f64) {
     let friction =
         FrictionLaw::StickSlip { mu_static: MU_S, mu_kinetic: MU_K, stiffness: K_T, damping, restick_speed: 1e-4 };
-    let long = vec![TargetBox { center: Vec3::zeros(), half: Vec3::new(5.0, HALF[1], HALF[2]) }];
+    let long = vec![Part::cuboid(Vec3::zeros(), Vec3::new(5.0, HALF[1], HALF[2]))];
     let cm = one_tip(params(LINEAR, friction), RADIUS, long);
     let mut mem = ContactMemory::new(1);
     let dt = 1e-4;
@@ -1359,8 +1354,9 @@ fn panels_are_contact_boxes() {
         ..Default::default()
     };
     let target = params_t.build().unwrap();
-    let mut boxes = vec![TargetBox { center: Vec3::zeros(), half: target.half_size }];
-    boxes.extend(target.panel_boxes.iter().map(|&(center, half)| TargetBox { center, half }));
+    let mut boxes = vec![Part::cuboid(Vec3::zeros(), target.half_size)];
+    boxes.extend(target.panel_boxes.iter().map(|&(center, half)| Part::cuboid(center, half)));
+    assert_eq!(boxes, target.parts());
     assert_eq!(boxes.len(), 3);
     let xt = Transform::new(quat_to_matrix(&target.q0[3..7]), Vec3::new(target.q0[0], target.q0[1], target.q0[2]));
     // at rest: the spin of `target.v0` would make some faces recede faster than the damper allows
@@ -1379,7 +1375,7 @@ fn panels_are_contact_boxes() {
         let x = Transform::from_translation(xt.act_point(&local));
         let ev = eval_one(&cm, &x, &Motion::ZERO, &xt, &vt, &ContactMemory::new(1));
         let r = ev.rec;
-        assert!(r.in_contact && r.target_box == b, "{local:?}: {r:?}");
+        assert!(r.in_contact && r.target_part == b, "{local:?}: {r:?}");
         assert!((r.gap + d).abs() <= 1e-12, "{local:?}: gap {}", r.gap);
         assert!((r.normal - xt.rot * n_body).norm() <= 1e-14);
         assert!(r.normal_force > 0.0 && ev.f_target.lin.norm() > 0.0);
@@ -1389,6 +1385,6 @@ fn panels_are_contact_boxes() {
         // separated just off the panel: the nearest box is still the panel
         let off = Transform::from_translation(xt.act_point(&(local + n_body * (2.0 * d))));
         let ev = eval_one(&cm, &off, &Motion::ZERO, &xt, &vt, &ContactMemory::new(1));
-        assert!(!ev.rec.in_contact && ev.rec.target_box == b && (ev.rec.gap - d).abs() <= 1e-12);
+        assert!(!ev.rec.in_contact && ev.rec.target_part == b && (ev.rec.gap - d).abs() <= 1e-12);
     }
 }

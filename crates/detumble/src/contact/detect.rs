@@ -1,11 +1,13 @@
-//! Narrow phase: a sphere against an oriented box, exact (Ericson, Real-Time Collision
-//! Detection, §5.1.3 and §5.2.5).
+//! Narrow phase, exact: a sphere against an oriented box (Ericson, Real-Time Collision
+//! Detection, §5.1.3 and §5.2.5) and against an oriented circular cylinder (side, caps and rims).
 //!
-//! The sphere centre is expressed in the box frame and clamped to the box; outside the box the
-//! clamped point is the closest surface point, inside it the nearest face is used. The signed
-//! gap is the distance from the sphere surface to the box (negative when they overlap).
+//! The sphere centre is expressed in the solid's frame and clamped to the solid (a box per axis;
+//! a cylinder radially and axially); outside, the clamped point is the closest surface point,
+//! inside, the nearest face (box), or the nearer of side and cap (cylinder), pushes it out. The
+//! signed gap is the distance from the sphere surface to the solid (negative when they overlap).
 
 use crate::math::{Transform, Vec3};
+use crate::target::Solid;
 
 /// Geometry of one sphere-box proximity, world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,4 +48,50 @@ pub fn sphere_box(center_world: &Vec3, radius: f64, world_from_box: &Transform, 
         (q, n, -depth[k])
     };
     Proximity { gap: signed - radius, point: world_from_box.act_point(&q), normal: world_from_box.rot * n_box }
+}
+
+/// Closest-point query of a sphere (centre `center_world`, radius `radius`) against a circular
+/// cylinder of radius `cyl_radius` and half-length `half_length` along its z axis, pose
+/// `world_from_cyl`. Outside: the centre clamped radially to `cyl_radius` and axially to
+/// `half_length` is the closest point (side, cap or rim). Inside: the nearer of the side (radial
+/// depth) and the cap (axial depth); on the axis itself the side is left through +x.
+pub fn sphere_cylinder(
+    center_world: &Vec3,
+    radius: f64,
+    world_from_cyl: &Transform,
+    cyl_radius: f64,
+    half_length: f64,
+) -> Proximity {
+    let p = world_from_cyl.act_inv_point(center_world);
+    let rho = (p.x * p.x + p.y * p.y).sqrt();
+    // unit radial direction (+x on the axis)
+    let (ux, uy) = if rho > 0.0 { (p.x / rho, p.y / rho) } else { (1.0, 0.0) };
+    let rq = rho.min(cyl_radius);
+    let q = Vec3::new(ux * rq, uy * rq, p.z.clamp(-half_length, half_length));
+    let d = p - q;
+    let dist = d.norm();
+    let (q, n_cyl, signed) = if dist > 0.0 {
+        (q, d / dist, dist)
+    } else {
+        let side = cyl_radius - rho;
+        let cap = half_length - p.z.abs();
+        if side <= cap {
+            (Vec3::new(ux * cyl_radius, uy * cyl_radius, p.z), Vec3::new(ux, uy, 0.0), -side)
+        } else {
+            let s = if p.z >= 0.0 { 1.0 } else { -1.0 };
+            (Vec3::new(p.x, p.y, s * half_length), Vec3::new(0.0, 0.0, s), -cap)
+        }
+    };
+    Proximity { gap: signed - radius, point: world_from_cyl.act_point(&q), normal: world_from_cyl.rot * n_cyl }
+}
+
+/// Closest-point query of a sphere against any [`Solid`] with pose `world_from_solid`.
+#[inline]
+pub fn sphere_solid(center_world: &Vec3, radius: f64, world_from_solid: &Transform, solid: &Solid) -> Proximity {
+    match *solid {
+        Solid::Box { half } => sphere_box(center_world, radius, world_from_solid, &half),
+        Solid::Cylinder { radius: r, half_length } => {
+            sphere_cylinder(center_world, radius, world_from_solid, r, half_length)
+        }
+    }
 }

@@ -1,8 +1,9 @@
-//! Frictional contact between the finger-tip spheres and the target's boxes (main box and
-//! panels): detection, normal law, friction, wrenches, per-tip records.
+//! Frictional contact between the finger-tip spheres and the target's parts (main body, a box
+//! or a cylinder, and the panel boxes): detection, normal law, friction, wrenches, per-tip
+//! records.
 //!
-//! Pipeline per tip: [`detect::sphere_box`] against every target box (the deepest, or nearest,
-//! wins) -> penetration `delta = -gap` and its rate from the relative velocity of the two
+//! Pipeline per tip: [`detect::sphere_solid`] against every target part (the deepest, or
+//! nearest, wins) -> penetration `delta = -gap` and its rate from the relative velocity of the two
 //! material points at the contact point -> [`normal::NormalLaw`] -> [`friction::FrictionLaw`] ->
 //! [`wrench::action_reaction`] into the robot's and the target's external-force arrays (world
 //! frame, about the world origin, as every algorithm of [`crate::dynamics`] expects).
@@ -21,6 +22,7 @@ pub use normal::NormalLaw;
 
 use crate::error::{Error, Result};
 use crate::math::{Force, Motion, Transform, Vec3};
+use crate::target::Part;
 use serde::{Deserialize, Serialize};
 
 /// Contact parameters (the scenario file's `[contact]` table).
@@ -56,24 +58,15 @@ pub struct Tip {
     pub radius: f64,
 }
 
-/// A box fixed on the target body.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TargetBox {
-    /// Box centre in the target body frame [m] (box axes along the body axes).
-    pub center: Vec3,
-    /// Half-extents [m].
-    pub half: Vec3,
-}
-
 /// What happened at one tip in the last evaluation (for outputs and the impedance loop).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ContactRecord {
-    /// Signed gap between the tip sphere and the nearest target box [m] (negative: contact).
+    /// Signed gap between the tip sphere and the nearest target part [m] (negative: contact).
     pub gap: f64,
     /// Whether the tip touches (gap < 0).
     pub in_contact: bool,
-    /// Index of the nearest target box (0: main box, 1..: panels).
-    pub target_box: usize,
+    /// Index of the nearest target part (0: main body, 1..: panels).
+    pub target_part: usize,
     /// Contact point on the target surface, world [m].
     pub point: Vec3,
     /// Surface normal at the point (target to tip), world.
@@ -122,22 +115,22 @@ impl ContactMemory {
     }
 }
 
-/// Contact model: the tips, the target's boxes and the laws.
+/// Contact model: the tips, the target's parts and the laws.
 #[derive(Clone, Debug)]
 pub struct ContactModel {
     /// Parameters.
     pub params: ContactParams,
     /// Finger-tip spheres.
     pub tips: Vec<Tip>,
-    /// Target boxes: the main box first, then the panels.
-    pub boxes: Vec<TargetBox>,
+    /// Target parts (body frame): the main body first, then the panels.
+    pub parts: Vec<Part>,
     /// Hunt-Crossley damping factor `a(e)`, solved once.
     hc_factor: f64,
 }
 
 impl ContactModel {
     /// A validated contact model.
-    pub fn new(params: ContactParams, tips: Vec<Tip>, boxes: Vec<TargetBox>) -> Result<Self> {
+    pub fn new(params: ContactParams, tips: Vec<Tip>, parts: Vec<Part>) -> Result<Self> {
         params.validate()?;
         for (k, t) in tips.iter().enumerate() {
             if !(t.radius.is_finite() && t.radius > 0.0) {
@@ -148,7 +141,7 @@ impl ContactModel {
             }
         }
         let hc_factor = params.normal.damping_factor();
-        Ok(ContactModel { params, tips, boxes, hc_factor })
+        Ok(ContactModel { params, tips, parts, hc_factor })
     }
 
     /// Evaluates every tip against the target.
@@ -174,21 +167,21 @@ impl ContactModel {
         for (k, tip) in self.tips.iter().enumerate() {
             let x = &robot_world_from_body[tip.body];
             let c = x.act_point(&tip.center_body);
-            // nearest target box (deepest penetration wins)
+            // nearest target part (deepest penetration wins)
             let mut best = detect::Proximity { gap: f64::INFINITY, point: Vec3::zeros(), normal: Vec3::zeros() };
-            let mut best_box = 0;
-            for (b, bx) in self.boxes.iter().enumerate() {
-                let world_from_box = world_from_target.compose(&Transform::from_translation(bx.center));
-                let p = detect::sphere_box(&c, tip.radius, &world_from_box, &bx.half);
+            let mut best_part = 0;
+            for (b, part) in self.parts.iter().enumerate() {
+                let world_from_part = world_from_target.compose(&Transform::from_translation(part.center));
+                let p = detect::sphere_solid(&c, tip.radius, &world_from_part, &part.solid);
                 if p.gap < best.gap {
                     best = p;
-                    best_box = b;
+                    best_part = b;
                 }
             }
             let rec = &mut records[k];
             *rec = ContactRecord {
                 gap: best.gap,
-                target_box: best_box,
+                target_part: best_part,
                 point: best.point,
                 normal: best.normal,
                 ..Default::default()

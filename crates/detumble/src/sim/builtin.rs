@@ -37,6 +37,12 @@ pub const BUILTIN: &[Builtin] = &[
         description: "Simulation 1: SMC, undeformable effectors (drive locked), 120 s",
         toml: include_str!("../../scenarios/sim1_undeformable.toml"),
     },
+    Builtin {
+        name: "cylinder",
+        description:
+            "Rocket body: a 3 m x 1 m, 1500 kg cylinder spinning about its long axis, pressed on its side, 900 s",
+        toml: include_str!("../../scenarios/cylinder.toml"),
+    },
 ];
 
 /// The built-in scenario called `name`.

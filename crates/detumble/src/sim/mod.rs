@@ -21,7 +21,7 @@ pub use external::{ExternalController, Observation};
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 
-use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
+use crate::contact::{ContactMemory, ContactModel, ContactRecord, Tip};
 use crate::control::impedance::{drive_reference, Impedance};
 use crate::control::reference::{Following, PoseGoal, Quintic, WristFollowing};
 use crate::control::{JointController, Ppasmc, Smc};
@@ -107,7 +107,6 @@ struct ArmControl {
     full_ref: [f64; 7],
     p_h0: Vec3,
     c0: Vec3,
-    face_sign: f64,
     /// the model estimates the controller started from (`beta_bar`, `beta_hat(0)`) [kg m^2; kg]
     beta: [f64; 8],
 }
@@ -246,16 +245,14 @@ impl Simulation {
         let mut rdata = Data::new(model);
         let tdata = Data::new(&target.model);
 
-        // contact model: three tips per arm against the target's boxes
+        // contact model: three tips per arm against the target's parts
         let mut tips = Vec::new();
         for arm in &robot.arms {
             for &f in &arm.fingers {
                 tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
             }
         }
-        let mut boxes = vec![TargetBox { center: Vec3::zeros(), half: target.half_size }];
-        boxes.extend(target.panel_boxes.iter().map(|&(c, h)| TargetBox { center: c, half: h }));
-        let contact = ContactModel::new(scenario.contact, tips, boxes)?;
+        let contact = ContactModel::new(scenario.contact, tips, target.parts())?;
 
         // pre-contact placement: palm on the face normal, hand axis into the face
         let plan = scenario.effector;
@@ -269,9 +266,8 @@ impl Simulation {
         };
         let mut q_tree = vec![0.0; model.nq()];
         for (a, arm) in robot.arms.iter().enumerate() {
-            let s = if a == 0 { 1.0 } else { -1.0 };
-            let n_face = world_from_target0.rot * Vec3::new(0.0, s, 0.0);
-            let face_center = world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0));
+            let patch = target.patch(a, &world_from_target0, &target.v0);
+            let (n_face, face_center) = (patch.normal, patch.point);
             // the undeformable effector starts as far from the face as the deformable one (its
             // tips at the reach of x_c = xc_initial) and approaches with the arm
             let approach =
@@ -338,12 +334,12 @@ impl Simulation {
                 }
             };
             let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
-            let s = if a == 0 { 1.0 } else { -1.0 };
+            let patch0 = target.patch(a, &world_from_target0, &target.v0);
             let wrist = WristFollowing {
                 mode: ctl.following,
                 world_from_link4: data_rot(&rdata, arm.joint_bodies[3]),
                 world_from_hand0: data_rot(&rdata, arm.palm),
-                n0: world_from_target0.rot * Vec3::new(0.0, s, 0.0),
+                n0: patch0.normal,
                 q0: [hold[4], hold[5], hold[6]],
                 axis_signs: wrist_axis_signs(model, arm)?,
             };
@@ -375,8 +371,7 @@ impl Simulation {
                 slope_edot: [0.0; 8],
                 full_ref: std::array::from_fn(|k| hold[k]),
                 p_h0: rdata.world_from_body[arm.palm].trans,
-                c0: world_from_target0.act_point(&Vec3::new(0.0, s * target.half_size.y, 0.0)),
-                face_sign: s,
+                c0: patch0.point,
                 beta: beta_arr,
             });
         }
@@ -603,8 +598,7 @@ impl Simulation {
         let external = self.external.is_some();
         let (q, v, vt) = if use_stage_state { (&self.xq, &self.xv, &self.xvt) } else { (&self.q, &self.v, &self.vt) };
         let wt = &self.tdata.world_from_body[0];
-        let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
-        for (arm, idx) in self.arms.iter_mut().zip(&self.robot.arms) {
+        for (a, (arm, idx)) in self.arms.iter_mut().zip(&self.robot.arms).enumerate() {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
             // references: joints 1-4 held (or, undeformable, moving the palm along the hand
             // axis by the approach L(x_sched(t)) - L(xc_initial) plus the impedance adjustment),
@@ -619,17 +613,12 @@ impl Simulation {
                 let g = arm.arm_per_metre[k];
                 arm.reference[k] = (arm.hold[k] + g * axial.0, g * axial.1, g * axial.2);
             }
-            let n = wt.rot * Vec3::new(0.0, arm.face_sign, 0.0);
-            let nd = omega_w.cross(&n);
-            let ndd = omega_w.cross(&nd);
+            // the contact patch and its rates (the target's own acceleration neglected)
+            let p = self.target.patch(a, wt, vt);
+            let (n, nd, ndd) = (p.normal, p.normal_rate, p.normal_acc);
             if arm.wrist.mode == Following::Full {
-                // face centre and its rates (the target's own acceleration neglected)
-                let r = wt.rot * Vec3::new(0.0, arm.face_sign * self.target.half_size.y, 0.0);
-                let c = wt.trans + r;
-                let v_origin = wt.rot * Vec3::new(vt[3], vt[4], vt[5]);
-                let cd = v_origin + omega_w.cross(&r);
-                let cdd = omega_w.cross(&omega_w.cross(&r));
-                let goal = arm.wrist.pose_goal(&n, &nd, &ndd, &c, &cd, &cdd, &arm.p_h0, &arm.c0);
+                let goal =
+                    arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
                 let refs = full_pose_references(
                     &self.robot,
                     idx,

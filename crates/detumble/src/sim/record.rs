@@ -148,8 +148,7 @@ impl Recorder {
             r.push(c.gap);
             r.push(c.normal_force);
             r.push(c.friction_force.norm());
-            let s = if k < 3 { 1.0 } else { -1.0 };
-            let face_center = wt.act_point(&Vec3::new(0.0, s * sim.target.half_size.y, 0.0));
+            let face_center = sim.target.patch(k / 3, &wt, &sim.vt).point;
             let p = rd.world_from_body[tip.body].act_point(&tip.center_body);
             r.push((p - face_center).norm());
         }
