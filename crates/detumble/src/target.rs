@@ -268,10 +268,10 @@ impl TargetParams {
                 Solid::Cylinder { radius: half.x, half_length: half.z }
             }
         };
-        let face_ok = match (self.shape, self.contact_face.axis_sign()) {
-            (TargetShape::Box, Some(_)) | (TargetShape::Cylinder, None) | (TargetShape::Cylinder, Some((2, _))) => true,
-            _ => false,
-        };
+        let face_ok = matches!(
+            (self.shape, self.contact_face.axis_sign()),
+            (TargetShape::Box, Some(_)) | (TargetShape::Cylinder, None | Some((2, _)))
+        );
         if !face_ok {
             let allowed = match self.shape {
                 TargetShape::Box => "a box's faces are \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\"",

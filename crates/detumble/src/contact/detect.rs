@@ -66,8 +66,10 @@ pub fn sphere_cylinder(
     let rho = (p.x * p.x + p.y * p.y).sqrt();
     // unit radial direction (+x on the axis)
     let (ux, uy) = if rho > 0.0 { (p.x / rho, p.y / rho) } else { (1.0, 0.0) };
-    let rq = rho.min(cyl_radius);
-    let q = Vec3::new(ux * rq, uy * rq, p.z.clamp(-half_length, half_length));
+    // radially clamped (within the radius the point itself, exactly: a rescaled copy would
+    // differ by rounding and an inside point would pass for outside)
+    let (qx, qy) = if rho <= cyl_radius { (p.x, p.y) } else { (ux * cyl_radius, uy * cyl_radius) };
+    let q = Vec3::new(qx, qy, p.z.clamp(-half_length, half_length));
     let d = p - q;
     let dist = d.norm();
     let (q, n_cyl, signed) = if dist > 0.0 {
