@@ -131,6 +131,6 @@ impl Simulation {
 
     /// Arm `arm`'s contact face centre, world frame, at the last evaluation [m].
     pub fn face_center(&self, arm: usize) -> Vec3 {
-        self.work.tdata.world_from_body[0].act_point(&self.ctl.arms[arm].face.0)
+        self.setup.target.patch(arm, &self.work.tdata.world_from_body[0], &self.plant.vt).point
     }
 }

@@ -1,7 +1,6 @@
 //! Per-arm control state: the joint controller, the impedance loop and force filter, the
 //! references and held commands, and the set-up constants of the reference generator.
 
-use super::placement::contact_face;
 use super::scenario::{BetaEstimate, Scenario};
 use crate::control::impedance::Impedance;
 use crate::control::reference::WristFollowing;
@@ -46,8 +45,6 @@ pub(crate) struct ArmControl {
     pub(crate) p_h0: Vec3,
     /// Full pose following: face centre at t = 0, world [m].
     pub(crate) c0: Vec3,
-    /// The arm's contact face on the target: centre [m] and outward unit normal, target frame.
-    pub(crate) face: (Vec3, Vec3),
     /// The model estimates the controller started from (`beta_bar`, `beta_hat(0)`) [kg m^2; kg].
     pub(crate) beta: [f64; 8],
 }
@@ -107,12 +104,12 @@ pub(crate) fn build_arms(
         let prefix = format!("control (arm {})", a + 1);
         let controller = crate::control::build(&ctl.law, &beta, &prefix)?;
         let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
-        let face = contact_face(target, a);
+        let patch0 = target.patch(a, world_from_target0, &target.v0);
         let wrist = WristFollowing {
             mode: ctl.following,
             world_from_link4: rdata.world_from_body[arm.joint_bodies[3]].rot,
             world_from_hand0: rdata.world_from_body[arm.palm].rot,
-            n0: world_from_target0.rot * face.1,
+            n0: patch0.normal,
             q0: [hold[4], hold[5], hold[6]],
             axis_signs: wrist_axis_signs(model, arm)?,
         };
@@ -139,8 +136,7 @@ pub(crate) fn build_arms(
             slope_edot: [0.0; 8],
             full_ref: std::array::from_fn(|k| hold[k]),
             p_h0: rdata.world_from_body[arm.palm].trans,
-            c0: world_from_target0.act_point(&face.0),
-            face,
+            c0: patch0.point,
             beta: beta_arr,
         });
     }

@@ -195,12 +195,11 @@ impl Forward<'_> {
         let (q, v, vt) = (x.q, x.v, x.vt);
         let w = &mut *self.work;
         let wt = &w.tdata.world_from_body[0];
-        let omega_w = wt.rot * Vec3::new(vt[0], vt[1], vt[2]);
         let dynamics = &mut self.ctl.dynamics;
         if let Some(p) = dynamics.as_mut() {
             p.evaluate(&setup.robot.model, q, v);
         }
-        for (arm, idx) in self.ctl.arms.iter_mut().zip(&setup.robot.arms) {
+        for (a, (arm, idx)) in self.ctl.arms.iter_mut().zip(&setup.robot.arms).enumerate() {
             let adj = (arm.impedance.dx, arm.impedance.dx_dot, arm.impedance.dx_ddot);
             // references: joints 1-4 held (or, undeformable, moving the palm along the hand
             // axis by the approach L(x_sched(t)) - L(xc_initial) plus the impedance adjustment),
@@ -215,17 +214,12 @@ impl Forward<'_> {
                 let g = arm.arm_per_metre[k];
                 arm.reference[k] = (arm.hold[k] + g * axial.0, g * axial.1, g * axial.2);
             }
-            let n = wt.rot * arm.face.1;
-            let nd = omega_w.cross(&n);
-            let ndd = omega_w.cross(&nd);
+            // the contact patch and its rates (the target's own acceleration neglected)
+            let p = setup.target.patch(a, wt, vt);
+            let (n, nd, ndd) = (p.normal, p.normal_rate, p.normal_acc);
             if arm.wrist.mode == Following::Full {
-                // face centre and its rates (the target's own acceleration neglected)
-                let r = wt.rot * arm.face.0;
-                let c = wt.trans + r;
-                let v_origin = wt.rot * Vec3::new(vt[3], vt[4], vt[5]);
-                let cd = v_origin + omega_w.cross(&r);
-                let cdd = omega_w.cross(&omega_w.cross(&r));
-                let g = arm.wrist.pose_goal(&n, &nd, &ndd, &c, &cd, &cdd, &arm.p_h0, &arm.c0);
+                let g =
+                    arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
                 let goal = PoseJet {
                     rotation: g.rotation,
                     omega: g.omega,

@@ -29,7 +29,7 @@ pub use external::{ExternalController, Observation};
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 
-use crate::contact::{ContactMemory, ContactModel, ContactRecord, TargetBox, Tip};
+use crate::contact::{ContactMemory, ContactModel, ContactRecord, Tip};
 use crate::control::base_hold::BaseHold;
 use crate::control::reference::Quintic;
 use crate::dynamics::{forward_kinematics, reduced_dynamics, Data};
@@ -342,7 +342,7 @@ impl Simulation {
     }
 }
 
-/// The contact model: three tips per arm against the target's boxes.
+/// The contact model: three tips per arm against the target's parts (body and panels).
 fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<ContactModel> {
     let eff = &robot.effector;
     let mut tips = Vec::new();
@@ -351,9 +351,7 @@ fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<
             tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
         }
     }
-    let mut boxes = vec![TargetBox { center: Vec3::zeros(), half: target.half_size }];
-    boxes.extend(target.panel_boxes.iter().map(|&(c, h)| TargetBox { center: c, half: h }));
-    ContactModel::new(scenario.contact, tips, boxes)
+    ContactModel::new(scenario.contact, tips, target.parts())
 }
 
 fn normalize4(q: &mut [f64]) {

@@ -9,13 +9,6 @@ use crate::robot::ik::{solve_dls, IkGoal};
 use crate::robot::Robot;
 use crate::target::Target;
 
-/// Arm `arm`'s contact face on the target: its centre [m] and outward unit normal, target
-/// frame (arm 0 on the +y face, arm 1 on the -y face).
-pub(crate) fn contact_face(target: &Target, arm: usize) -> (Vec3, Vec3) {
-    let s = if arm == 0 { 1.0 } else { -1.0 };
-    (Vec3::new(0.0, s * target.half_size.y, 0.0), Vec3::new(0.0, s, 0.0))
-}
-
 /// The target's pose at t = 0 (`world_from_target`).
 pub(crate) fn target_pose0(target: &Target) -> Transform {
     let mut d = Data::new(&target.model);
@@ -42,9 +35,8 @@ pub(crate) fn initial_configuration(
     let mut q = robot.configuration([q0, q0], [xc0, xc0]);
     let mut q_tree = vec![0.0; model.nq()];
     for (a, arm) in robot.arms.iter().enumerate() {
-        let (c_body, n_body) = contact_face(target, a);
-        let n_face = world_from_target0.rot * n_body;
-        let face_center = world_from_target0.act_point(&c_body);
+        let patch = target.patch(a, world_from_target0, &target.v0);
+        let (n_face, face_center) = (patch.normal, patch.point);
         // the undeformable effector starts as far from the face as the deformable one (its
         // tips at the reach of x_c = xc_initial) and approaches with the arm
         let approach =
