@@ -3,13 +3,19 @@
 //! Exit codes: 0 success; 1 ran, but a stop rule or a paper claim was not met (or a run diverged);
 //! 2 error (bad input or failure), following ripgrep's convention.
 
+mod compare_cmd;
 mod dynamics_cmd;
+mod figures;
 mod paper_cmd;
 mod plot;
 mod sim_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+
+/// The commit this program was built from (`build.rs`; `unknown` outside a git checkout),
+/// recorded in every run's `manifest.json`.
+pub const COMMIT: &str = env!("DETUMBLE_GIT_COMMIT");
 
 /// Contact detumbling of tumbling space debris: dynamics, contact and control.
 #[derive(Parser, Debug)]
@@ -41,9 +47,9 @@ enum Command {
     /// List the built-in scenarios (or print one with every default filled in).
     Scenarios(sim_cmd::ScenariosArgs),
     /// Run both of the paper's studies and write the Table 5 comparison, data and figures.
-    Paper(sim_cmd::PaperArgs),
+    Paper(paper_cmd::PaperArgs),
     /// Compare the metrics of two or more runs side by side (Markdown and CSV).
-    Compare(sim_cmd::CompareArgs),
+    Compare(compare_cmd::CompareArgs),
 }
 
 /// Maps a command's result to the process exit code (errors: message on stderr, code 2).
@@ -60,7 +66,7 @@ fn exit_code(r: anyhow::Result<u8>) -> ExitCode {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Paper(a) => return exit_code(sim_cmd::run_paper(a)),
+        Command::Paper(a) => return exit_code(paper_cmd::run_paper(a)),
         Command::Run(a) => return exit_code(sim_cmd::run_run(a)),
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
         Command::Model(a) => dynamics_cmd::run_model(a),
@@ -70,7 +76,7 @@ fn main() -> ExitCode {
         Command::Adjust(a) => paper_cmd::run_adjust(a),
         Command::Robot(a) => paper_cmd::run_robot(a),
         Command::Scenarios(a) => sim_cmd::run_scenarios(a),
-        Command::Compare(a) => sim_cmd::run_compare(a),
+        Command::Compare(a) => compare_cmd::run_compare(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,13 +1,20 @@
-//! The paper's kinematic studies: `detumble envelope`, `detumble effector`, `detumble adjust`
-//! and `detumble robot` (Sec. 2.1-2.4, Tables 1 and 3, Fig. 2).
+//! The paper's studies: the kinematic ones, `detumble envelope`, `detumble effector`,
+//! `detumble adjust` and `detumble robot` (Sec. 2.1-2.4, Tables 1 and 3, Fig. 2), and
+//! `detumble paper` (Sec. 4, Table 5, the claims). The paper's values and runs are in
+//! `detumble::paper`.
 
 use crate::dynamics_cmd::write_stdout;
+use crate::figures;
 use crate::plot::{save, Chart, Series, Style};
-use anyhow::Result;
+use crate::sim_cmd::progress_bar;
+use anyhow::{Context, Result};
 use clap::Args;
-use detumble::envelope::analyze;
-use detumble::robot::adjust::{table3, TABLE3_DQ_DEG, TABLE3_Q0_DEG};
+use detumble::paper::envelope::analyze;
+use detumble::paper::studies::{self, Outcome};
+use detumble::paper::table3::{table3, TABLE3_Q0_DEG};
 use detumble::robot::{EffectorGeometry, RobotParams};
+use detumble::sim::output::{RunOptions, RunReport};
+use detumble::sim::Scenario;
 use detumble::target::TargetParams;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -130,7 +137,7 @@ pub fn run_envelope(args: EnvelopeArgs) -> Result<()> {
         },
         &out.path().join("envelope_xy"),
     )?;
-    let n0 = |smp: &detumble::envelope::Sample| {
+    let n0 = |smp: &detumble::paper::envelope::Sample| {
         let mut a = detumble::math::Vec3::zeros();
         a[r.face_axis.0] = r.face_axis.1;
         smp.pose.rot * a
@@ -259,7 +266,6 @@ pub fn run_adjust(args: AdjustArgs) -> Result<()> {
     let q0 = TABLE3_Q0_DEG.map(f64::to_radians);
     let xc0 = robot.effector.xc_max;
     let a = table3(&robot, q0, xc0, args.retreat)?;
-    let v = |x: &detumble::math::Vec3| format!("[{:.3} {:.3} {:.3}]", x.x, x.y, x.z);
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -267,37 +273,9 @@ pub fn run_adjust(args: AdjustArgs) -> Result<()> {
         args.retreat
     );
     line3(&mut s, "item", "detumble", "paper");
-    line3(&mut s, "initial tip-circle centre [m]", v(&a.center0), "[6 1.5 0]");
-    line3(&mut s, "final centre, effector only [m]", v(&a.center_effector), "[6 1.7 0]");
-    line3(&mut s, "final centre, arm joints only [m]", v(&a.center_arm), "[6 1.7 0]");
-    line3(
-        &mut s,
-        "initial joints [deg]",
-        format!("{:?}", TABLE3_Q0_DEG),
-        "[16.95 2.28 -37.15 -12.24 -5.07 8.18 -64.26]",
-    );
-    line3(
-        &mut s,
-        "initial x_c [m] (theta_p0 [deg])",
-        format!("{:.4} ({:.2})", a.xc0, a.theta0.to_degrees()),
-        "0.3464 (30.29; erratum E3b: 30.00)",
-    );
-    line3(
-        &mut s,
-        "effector only: delta x_c [m] (delta r_c [m])",
-        format!("{:.4} ({:.4})", a.xc1 - a.xc0, a.delta_rc),
-        "-0.241 (0.192)",
-    );
-    let dq: Vec<String> = a.delta_q.iter().map(|x| format!("{:.2}", x.to_degrees())).collect();
-    line3(&mut s, "arm only: delta joints [deg]", format!("[{}]", dq.join(" ")), format!("{:?}", TABLE3_DQ_DEG));
-    let maxdq = a.delta_q.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
-    line3(&mut s, "arm only: largest joint change [deg]", format!("{maxdq:.2}"), "< 2");
-    line3(
-        &mut s,
-        "arm only: position error [m], hand rotation [deg]",
-        format!("{:.1e}, {:.3}", a.ik.position_error, a.ik.rotation_error.to_degrees()),
-        "",
-    );
+    for r in detumble::paper::table3::rows(&a) {
+        line3(&mut s, r.item, r.ours, r.paper);
+    }
     let _ = writeln!(s, "The arm solution is the damped least-squares one nearest q0 (7 joints, position first, hand orientation held in the least-squares sense); the paper's distributes the motion differently but shows the same point: joint changes under 2° need far finer control than a {:.0} mm drive stroke.", 1000.0 * (a.xc1 - a.xc0).abs());
     write_stdout(&s)
 }
@@ -337,6 +315,89 @@ pub fn run_robot(args: RobotArgs) -> Result<()> {
         let _ = writeln!(s, "wrote {}", p.display());
     }
     write_stdout(&s)
+}
+
+/// Arguments of `detumble paper`.
+#[derive(Args, Debug)]
+pub struct PaperArgs {
+    /// Output folder.
+    #[arg(long, default_value = "out/paper")]
+    out: PathBuf,
+    /// Override a field of every scenario, e.g. `--set duration=60`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Do not draw figures.
+    #[arg(long)]
+    no_plots: bool,
+    /// Do not write report.html (the 3-D replay of the four runs, Table 5, claims, figures).
+    #[arg(long)]
+    no_report: bool,
+}
+
+/// Progress of the paper's runs on stderr, a line per 10 % of each (they run in parallel).
+struct PaperProgress;
+
+impl detumble::paper::RunObserver for PaperProgress {
+    type Progress = Box<dyn FnMut(f64, f64)>;
+
+    fn start(&self, sc: &Scenario) -> Self::Progress {
+        eprintln!("running {} ({} s simulated)", sc.name, sc.duration);
+        Box::new(progress_bar(sc.name.clone(), true))
+    }
+
+    fn done(&self, rep: &RunReport) {
+        eprintln!("{:<18} done: {} ({:.1} s wall)", rep.name, rep.status, rep.wall_time);
+    }
+}
+
+/// Runs `detumble paper`: both studies (four runs, two at a time), the Table 5 comparison and
+/// the check of the paper's claims as Markdown and CSV, and every run's files and figures
+/// (`detumble::paper`). Returns the exit code (0: all ran and every claim holds; 1: a run
+/// diverged or a claim is not met; errors are 2).
+pub fn run_paper(args: PaperArgs) -> Result<u8> {
+    let scenarios = studies::scenarios(&args.set)?;
+    let out_dir = studies::prepare(&args.out, &scenarios)?;
+    let t0 = std::time::Instant::now();
+    let options = RunOptions {
+        replay_rate: (!args.no_report).then_some(detumble::report::REPLAY_RATE),
+        commit: Some(crate::COMMIT.into()),
+    };
+    let results = studies::run_all(&scenarios, &args.out, &options, &PaperProgress);
+    let mut reports = Vec::new();
+    let mut recs = Vec::new();
+    for (r, sc) in results.into_iter().zip(&scenarios) {
+        let (rep, rec) = r.with_context(|| format!("running {}", sc.name))?;
+        if !args.no_plots {
+            figures::run_figures(&rec, &rep.folder)?;
+        }
+        reports.push(rep);
+        recs.push(rec);
+    }
+    if !args.no_plots {
+        figures::paper_figures(&recs, &args.out)?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let outcome = Outcome::new(&reports)?;
+    let md = outcome.markdown(&reports, wall);
+    outcome.write(&out_dir, &md)?;
+    if !args.no_report {
+        let path = detumble::report::write_paper_report(&args.out, &reports, &recs, outcome.report_tables())
+            .context("writing report.html")?;
+        eprintln!("wrote {}", path.display());
+    }
+    write_stdout(&md)?;
+    eprintln!("wrote {}/table5.md, table5.csv, claims.csv and one folder per run", args.out.display());
+    let diverged = reports.iter().any(|r| r.error.is_some());
+    if diverged || !outcome.all_hold() {
+        eprintln!(
+            "exit code 1: {}{} of the paper's {} claims not met (see table5.md and docs/reproduction.md)",
+            if diverged { "a run diverged; " } else { "" },
+            outcome.claims.len() - outcome.held(),
+            outcome.claims.len()
+        );
+        return Ok(1);
+    }
+    Ok(0)
 }
 
 fn line3(s: &mut String, item: &str, ours: impl AsRef<str>, paper: impl AsRef<str>) {

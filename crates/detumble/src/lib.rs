@@ -24,8 +24,8 @@ pub mod robot;
 pub mod contact;
 pub mod control;
 pub mod sim;
-pub mod envelope;
 pub mod report;
+pub mod paper;
 
 pub use error::{Error, Result};
 pub use model::{Model, ModelBuilder};

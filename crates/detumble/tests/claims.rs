@@ -1,10 +1,12 @@
-//! The paper-claims check (`sim::claims`) on synthetic summaries: a set built to meet every
+//! The paper-claims check (`paper::claims`) on synthetic summaries: a set built to meet every
 //! criterion passes them all, changing one input fails exactly the intended claim, NaN never
 //! passes, and the Markdown/CSV tables have one row per claim. Also checks the summary fields
 //! the claims use (`torque_y_peak`, `torque_y_mean_abs`, `force_in_contact_norm_mean`,
-//! `omega_y_initial`, `omega_y_final`) against a short run's recorded columns.
+//! `omega_y_initial`, `omega_y_final`) against a short run's recorded columns, and that the
+//! paper's values (`paper::table5`) print in Table 5 and the claims as the paper prints them.
 
-use detumble::sim::claims::{claims_csv, claims_markdown, paper_claims, Claim};
+use detumble::paper::claims::{claims_csv, claims_markdown, paper_claims, Claim};
+use detumble::paper::table5;
 use detumble::sim::metrics::Summary;
 
 /// A summary with every field set to `x`.
@@ -374,4 +376,63 @@ fn new_summary_fields_follow_the_recorded_columns() {
     assert!(s.torque_y_peak >= s.torque_y_mean_abs);
     assert!(s.torque_y_mean_abs >= s.torque_in_contact[1].abs() * (1.0 - 1e-12));
     assert!(s.torque_y_peak > 0.0 && s.force_in_contact_norm_mean > 0.0);
+}
+
+/// The paper's cells of Table 5 as the paper prints them (transcribed from the paper, not computed
+/// from `table5::PPASMC` / `table5::SMC`), whatever our runs give.
+#[test]
+fn table5_prints_the_papers_values_as_the_paper_does() {
+    for ours in [filled(0.0), filled(f64::NAN)] {
+        let rows = table5::rows(&ours, &ours);
+        let paper: Vec<[&str; 2]> = rows.iter().map(|r| [r.paper[0].as_str(), r.paper[1].as_str()]).collect();
+        let expected = [
+            ["-0.0177", "-0.0101"],
+            ["0.0083", "0.0247"],
+            ["-", "-"],
+            ["[0.061, 0.350, 0.010]", "[0.027, 0.177, 0.012]"],
+            ["[-0.063, -0.351, 0.031]", "[-0.041, -0.177, 0.029]"],
+            ["[5e-4, 0, 6e-4]", "[7e-4, 0, 2e-3]"],
+            ["[-0.038, -0.070, 0.052]", "[-0.030, -0.040, 0.025]"],
+            ["[0.026 0.022 0.014 0.007 0.003 0.093 0.093]", "[0.183 0.038 0.090 0.009 0.006 0.109 0.109]"],
+            ["0.062", "0.075"],
+            ["-", "-"],
+            ["0 (claimed)", "-"],
+            ["-", "-"],
+            ["-", "-"],
+            ["< 1.414 (weakened)", "< 1.414 (weakened)"],
+        ];
+        assert_eq!(paper, expected);
+        // Markdown: header, rule, one line per row; CSV: header and five quoted fields a row
+        let md = table5::markdown(&rows);
+        assert_eq!(md.lines().count(), 2 + rows.len(), "{md}");
+        assert!(md
+            .lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("| Angular acceleration of target, omega_y slope [deg/s^2] | -0.0177 |"));
+        let csv = table5::csv(&rows);
+        assert_eq!(csv.lines().count(), 1 + rows.len(), "{csv}");
+        for line in csv.lines().skip(1) {
+            assert_eq!(line.matches('"').count(), 10, "{line}");
+        }
+    }
+}
+
+/// The claims' "paper" column, computed from Table 5's values, reads as the paper's figures
+/// (ratios at the paper's precision, transcribed from ANALYSIS.md §6).
+#[test]
+fn the_claims_quote_the_papers_values() {
+    let claims = check(&passing());
+    let paper = |id: &str| claims.iter().find(|c| c.id == id).map(|c| c.paper.clone()).unwrap();
+    assert_eq!(paper("B1"), "-0.0177 deg/s^2");
+    assert_eq!(paper("B2"), "-0.0177 vs -0.0101 deg/s^2, ratio 1.75");
+    assert_eq!(paper("B3"), "0.0083 vs 0.0247 m, ratio 0.34");
+    assert_eq!(paper("B4"), "|F_n| 0.355 vs 0.179 N (y: 0.350 vs 0.177), ratio 1.98");
+    assert_eq!(paper("B5"), "2.1x smaller over all 7 joints; joints 1-4: 0.0173 vs 0.080 deg, ratio 4.6");
+    assert_eq!(paper("B6"), "~2x smaller (Fig. 17); Table 5 ratios 2.0, 1.17, 1.17");
+    assert_eq!(paper("B9"), "0.062 vs 0.075 m, ratio 0.83");
+    // the criteria name the same values
+    let criterion = |id: &str| claims.iter().find(|c| c.id == id).map(|c| c.criterion).unwrap();
+    assert!(criterion("B1").contains(&format!("{} deg/s^2", table5::PPASMC.angular_acceleration_y)));
+    assert!(criterion("B10").contains(&format!("< {} deg/s", table5::NUTATION_BOUND_DEG_S)));
 }

@@ -2,8 +2,8 @@
 //! abort, silent acceptance or a poor message) before the fix. Messages are checked for the
 //! source, line and field, each named once.
 
-use detumble::envelope::analyze;
 use detumble::model::urdf::{parse_urdf, RootJoint};
+use detumble::paper::envelope::analyze;
 use detumble::sim::builtin::find;
 use detumble::sim::metrics::summarize;
 use detumble::sim::parse::{parse_scenario, parse_table};

@@ -190,7 +190,7 @@ fn table3_adjustment() {
     println!(
         "arm dq [deg] = {:?} (Table 3: {:?}); ik = {:?}",
         adj.delta_q.map(|x| (x.to_degrees() * 1e3).round() / 1e3),
-        detumble::robot::adjust::TABLE3_DQ_DEG,
+        detumble::paper::table3::TABLE3_DQ_DEG,
         adj.ik
     );
     // Way 1 (effector only): Table 3 / ANALYSIS 4.2, 5e-4 m (four printed decimals)

@@ -18,10 +18,10 @@
 //!   centre of mass on its straight line to 1e-8 m.
 
 use detumble::dynamics::{center_of_mass, forward_kinematics, kinetic_energy, momentum, Data};
-use detumble::envelope::{analyze, propagate};
 use detumble::integrator::Rk4;
 use detumble::math::so3::{matrix_to_quat, quat_log};
 use detumble::math::{Mat3, Vec3};
+use detumble::paper::envelope::{analyze, propagate};
 use detumble::target::{Panel, Target, TargetParams};
 
 fn deg(x: f64) -> f64 {
@@ -155,7 +155,7 @@ fn isotropic_cube_spins_uniformly() {
         }
     });
     println!("isotropic cube, 900 s: |omega - omega0| <= {w_err:.1e} rad/s, attitude error {r_err:.1e} rad");
-    // envelope::propagate gives the same motion at its sample instants
+    // paper::envelope::propagate gives the same motion at its sample instants
     let samples = propagate(&target, 60.0, 1e-3, 1.0);
     assert_eq!(samples.len(), 61);
     for s in &samples {

@@ -1,14 +1,16 @@
 //! The self-contained HTML report (`report.html`): a 3-D replay of the recorded poses
 //! ([`crate::sim::replay::Replay`]), the run's figures (interactive: hover values, drag to zoom, click to jump the
-//! replay there), the summary metrics and, for `detumble paper`, Table 5 and the claims.
+//! replay there), the summary metrics and, for `detumble paper`, the tables it is given (Table 5
+//! and the claims, from `crate::paper`).
 //!
 //! One file, no network access: the viewer (three.js bundled and minified by
 //! `tools/report/build.mjs`, with its licence) is embedded with `include_str!`, the poses are
 //! `f32` little-endian in base64, the figures' samples JSON. See `docs/report.md`.
 
+pub mod compare;
+
 pub use crate::sim::replay::{self, Replay};
 
-use crate::sim::claims::Claim;
 use crate::sim::metrics::Summary;
 use crate::sim::output::RunReport;
 use crate::sim::record::Recorder;
@@ -207,35 +209,49 @@ pub fn paper_figures(ppasmc: &Recorder, smc: &Recorder, deformable: &Recorder, u
     ]
 }
 
-fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+/// Walks a JSON value depth first and calls `leaf(name, value)` for each number and boolean
+/// (strings and nulls are skipped): object fields are named `a.b`, array elements `a[i]`
+/// (nested `a[i][j]`), except that with `fold_numbers` an array of numbers is one leaf.
+pub fn flatten_json(
+    prefix: &str,
+    v: &serde_json::Value,
+    fold_numbers: bool,
+    leaf: &mut dyn FnMut(&str, &serde_json::Value),
+) {
     match v {
-        serde_json::Value::Number(n) => {
-            let x = n.as_f64().unwrap_or(f64::NAN);
-            out.push((prefix.to_string(), short(x)));
-        }
-        serde_json::Value::Bool(b) => out.push((prefix.to_string(), b.to_string())),
+        serde_json::Value::Number(_) | serde_json::Value::Bool(_) => leaf(prefix, v),
+        serde_json::Value::Array(a) if fold_numbers && a.iter().all(|x| x.is_number()) => leaf(prefix, v),
         serde_json::Value::Array(a) => {
-            if a.iter().all(|x| x.is_number()) {
-                let cells: Vec<String> = a.iter().map(|x| short(x.as_f64().unwrap_or(f64::NAN))).collect();
-                out.push((prefix.to_string(), format!("[{}]", cells.join(", "))));
-            } else {
-                for (i, x) in a.iter().enumerate() {
-                    flatten(&format!("{prefix}[{i}]"), x, out);
-                }
+            for (i, x) in a.iter().enumerate() {
+                flatten_json(&format!("{prefix}[{i}]"), x, fold_numbers, leaf);
             }
         }
         serde_json::Value::Object(m) => {
             for (k, x) in m {
                 let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                flatten(&name, x, out);
+                flatten_json(&name, x, fold_numbers, leaf);
             }
         }
         _ => {}
     }
 }
 
-/// Four significant digits.
-fn short(x: f64) -> String {
+/// The report's cells of a summary: numbers with four significant digits, an array of numbers
+/// in one cell (`[a, b, c]`).
+fn flatten(v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    let num = |x: &serde_json::Value| short(x.as_f64().unwrap_or(f64::NAN));
+    flatten_json("", v, true, &mut |name, x| {
+        let cell = match x {
+            serde_json::Value::Array(a) => format!("[{}]", a.iter().map(num).collect::<Vec<_>>().join(", ")),
+            serde_json::Value::Bool(b) => b.to_string(),
+            _ => num(x),
+        };
+        out.push((name.to_string(), cell));
+    });
+}
+
+/// Four significant digits (`1.235e-4` below 1e-3 and from 1e5 on; zero as `0`).
+pub fn short(x: f64) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
@@ -255,7 +271,7 @@ pub fn summary_table(title: &str, runs: &[(&str, &Summary)]) -> Table {
         .iter()
         .map(|(_, s)| {
             let mut rows = Vec::new();
-            flatten("", &serde_json::to_value(s).unwrap_or_default(), &mut rows);
+            flatten(&serde_json::to_value(s).unwrap_or_default(), &mut rows);
             rows
         })
         .collect();
@@ -281,29 +297,6 @@ pub fn summary_table(title: &str, runs: &[(&str, &Summary)]) -> Table {
         header,
         rows,
         note: "Definitions and units: docs/scenarios.md and detumble::sim::metrics::Summary.".into(),
-    }
-}
-
-/// The paper's claims as a table.
-pub fn claims_table(claims: &[Claim]) -> Table {
-    let held = claims.iter().filter(|c| c.holds).count();
-    Table {
-        title: format!("The paper's claims ({held} of {} hold)", claims.len()),
-        header: ["id", "claim", "paper", "ours", "criterion", "holds"].map(String::from).to_vec(),
-        rows: claims
-            .iter()
-            .map(|c| {
-                vec![
-                    c.id.to_string(),
-                    c.claim.to_string(),
-                    c.paper.clone(),
-                    c.ours.clone(),
-                    c.criterion.to_string(),
-                    if c.holds { "yes" } else { "no" }.to_string(),
-                ]
-            })
-            .collect(),
-        note: "Why a claim does not hold: docs/reproduction.md.".into(),
     }
 }
 
@@ -514,16 +507,11 @@ pub fn write_run_report(rec: &Recorder, report: &RunReport) -> std::io::Result<s
     Ok(path)
 }
 
-/// The page of `detumble paper`: the runs' replays (a selector), Table 5 side by side
-/// (`table5`), the claims, the four runs' metrics and the comparison figures. `reports` and
+/// The page of `detumble paper`: the runs' replays (a selector), the paper's `tables` (Table 5
+/// side by side, the claims), the four runs' metrics and the comparison figures. `reports` and
 /// `recs` are in the order `sim2_ppasmc`, `sim2_smc`, `sim1_deformable`, `sim1_undeformable`;
 /// `None` unless there are four.
-pub fn paper_page<'a>(
-    reports: &[RunReport],
-    recs: &'a [Recorder],
-    table5: Table,
-    claims: &[Claim],
-) -> Option<Page<'a>> {
+pub fn paper_page<'a>(reports: &[RunReport], recs: &'a [Recorder], mut tables: Vec<Table>) -> Option<Page<'a>> {
     if reports.len() != 4 || recs.len() != 4 {
         return None;
     }
@@ -539,7 +527,10 @@ pub fn paper_page<'a>(
         title: "detumble paper: the paper's two studies".into(),
         subtitle: reports.iter().map(run_subtitle).collect::<Vec<_>>().join(" "),
         replays,
-        tables: vec![table5, claims_table(claims), summary_table("Metrics of the four runs", &summaries)],
+        tables: {
+            tables.push(summary_table("Metrics of the four runs", &summaries));
+            tables
+        },
         figures,
         max_replay_bytes: MAX_PAPER_REPLAY_BYTES,
     })
@@ -550,10 +541,9 @@ pub fn write_paper_report(
     out: &Path,
     reports: &[RunReport],
     recs: &[Recorder],
-    table5: Table,
-    claims: &[Claim],
+    tables: Vec<Table>,
 ) -> std::io::Result<std::path::PathBuf> {
-    let page = paper_page(reports, recs, table5, claims)
+    let page = paper_page(reports, recs, tables)
         .ok_or_else(|| std::io::Error::other("the paper's report needs its four runs"))?;
     let path = out.join("report.html");
     page.write(&path)?;

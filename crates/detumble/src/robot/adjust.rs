@@ -10,8 +10,6 @@ use crate::math::Vec3;
 
 /// Table 3's initial arm joint angles [deg].
 pub const TABLE3_Q0_DEG: [f64; 7] = [16.95, 2.28, -37.15, -12.24, -5.07, 8.18, -64.26];
-/// Table 3's joint changes for the arm-only adjustment [deg].
-pub const TABLE3_DQ_DEG: [f64; 7] = [1.9, -0.02, 0.06, 0.07, -0.27, -0.32, -1.93];
 
 /// Results of both adjustments for arm 1.
 #[derive(Clone, Debug)]

@@ -10,7 +10,6 @@ pub mod scenario;
 pub mod parse;
 pub mod record;
 pub mod metrics;
-pub mod claims;
 pub mod builtin;
 pub mod output;
 pub mod replay;

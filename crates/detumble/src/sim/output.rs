@@ -1,6 +1,7 @@
 //! Running a scenario into an output folder: the time series as CSV (streamed, so an
 //! interrupted run leaves a valid file), a JSON summary, a manifest (resolved scenario,
-//! version, git hash), written into `NAME.partial/` and renamed to `NAME/` at the end.
+//! library version, the commit the program was built from as its caller tells it:
+//! [`RunOptions::commit`]), written into `NAME.partial/` and renamed to `NAME/` at the end.
 
 use super::metrics::{summarize, Summary};
 use super::record::Recorder;
@@ -36,19 +37,9 @@ struct Manifest<'a> {
     name: &'a str,
     generator: &'a str,
     detumble_version: &'a str,
-    git: String,
+    git: &'a str,
     scenario_toml: String,
     files: [&'a str; 3],
-}
-
-fn git_hash() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short=12", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
 }
 
 /// Runs `scenario`, writing into `out/NAME/` (via `out/NAME.partial/`); `progress(t, duration)`
@@ -67,6 +58,9 @@ pub fn run_to_folder(
 pub struct RunOptions {
     /// Also record the poses of the report's 3-D replay at this rate [Hz] (`Recorder::replay`).
     pub replay_rate: Option<f64>,
+    /// The commit the running program was built from (e.g. captured by its build script),
+    /// written to `manifest.json` as `git`; `unknown` when `None`.
+    pub commit: Option<String>,
 }
 
 /// [`run_to_folder`] with options.
@@ -116,7 +110,7 @@ pub fn run_to_folder_with(
         name: &name,
         generator: "detumble",
         detumble_version: env!("CARGO_PKG_VERSION"),
-        git: git_hash(),
+        git: options.commit.as_deref().unwrap_or("unknown"),
         scenario_toml,
         files: ["timeseries.csv", "summary.json", "manifest.json"],
     };

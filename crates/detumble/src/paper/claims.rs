@@ -1,10 +1,14 @@
 //! The paper's claims (`ANALYSIS.md` §6, B1-B11 and C1-C3) checked against four run summaries:
 //! Simulation 2 (PPASMC and SMC) and Simulation 1 (deformable and undeformable effectors).
 //!
+//! The paper's numbers come from [`super::table5`]'s columns ([`PPASMC`], [`SMC`]).
+//!
 //! Every criterion is written so that a NaN input makes the claim fail: comparisons are
 //! stated positively (`x <= bound`, never `!(x > bound)`), and NaN compares false.
 
-use super::metrics::Summary;
+use super::table5::{NUTATION_BOUND_DEG_S, PPASMC, SMC};
+use crate::report::Table;
+use crate::sim::metrics::Summary;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -26,7 +30,7 @@ pub struct Claim {
 }
 
 /// The PPASMC omega_y slope the friction coefficient is calibrated to [deg/s^2].
-pub const PAPER_SLOPE_PPASMC: f64 = -0.0177;
+pub const PAPER_SLOPE_PPASMC: f64 = PPASMC.angular_acceleration_y;
 
 /// Formats `x` with about four significant digits (NaN and infinities spelled out).
 fn num(x: f64) -> String {
@@ -60,6 +64,11 @@ fn norm(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+/// The paper's PPASMC and SMC values of one row and their ratio: `a vs b UNIT, ratio r`.
+fn paper_pair(a: f64, b: f64, unit: &str) -> String {
+    format!("{a} vs {b} {unit}, ratio {:.2}", a / b)
+}
+
 fn yes(b: bool) -> &'static str {
     if b {
         "yes"
@@ -82,7 +91,7 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B1",
             claim: "PPASMC angular deceleration of the target (calibration target: mu is fitted to it)",
-            paper: "-0.0177 deg/s^2".into(),
+            paper: format!("{PAPER_SLOPE_PPASMC} deg/s^2"),
             ours: format!("{} deg/s^2 ({:+.1} % of the paper's magnitude)", num(x), 100.0 * dev),
             criterion: "PPASMC omega_y slope within +-10 % of -0.0177 deg/s^2",
             holds: (x - PAPER_SLOPE_PPASMC).abs() <= 0.1 * PAPER_SLOPE_PPASMC.abs(),
@@ -95,7 +104,7 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B2",
             claim: "PPASMC decelerates the target faster than SMC",
-            paper: "-0.0177 vs -0.0101 deg/s^2, ratio 1.75".into(),
+            paper: paper_pair(PPASMC.angular_acceleration_y, SMC.angular_acceleration_y, "deg/s^2"),
             ours: format!("{} vs {} deg/s^2, ratio {}", num(a), num(b), num(r)),
             criterion: "omega_y slope ratio PPASMC/SMC in [1.3, 2.5], PPASMC slope < 0",
             holds: a < 0.0 && (1.3..=2.5).contains(&r),
@@ -108,7 +117,7 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B3",
             claim: "PPASMC moves the target less",
-            paper: "0.0083 vs 0.0247 m, ratio 0.34".into(),
+            paper: paper_pair(PPASMC.displacement_range, SMC.displacement_range, "m"),
             ours: format!("{} vs {} m, ratio {}", num(a), num(b), num(r)),
             criterion: "displacement range (world) ratio PPASMC/SMC <= 0.6 and PPASMC <= 0.03 m",
             holds: r <= 0.6 && a <= 0.03,
@@ -121,7 +130,11 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B4",
             claim: "PPASMC presses effector 1 harder on the target while in contact",
-            paper: "|F_n| 0.355 vs 0.179 N (y: 0.350 vs 0.177), ratio 1.98".into(),
+            paper: {
+                let (fp, fs) = (PPASMC.normal_force_in_contact[0], SMC.normal_force_in_contact[0]);
+                let (np, ns) = (norm(&fp), norm(&fs));
+                format!("|F_n| {np:.3} vs {ns:.3} N (y: {:.3} vs {:.3}), ratio {:.2}", fp[1], fs[1], np / ns)
+            },
             ours: format!("|F_n| {} vs {} N, ratio {}", num(a), num(b), num(r)),
             criterion: "PPASMC |mean in-contact F_n of effector 1| in [0.25, 0.45] N and ratio PPASMC/SMC >= 1.3",
             holds: (0.25..=0.45).contains(&a) && r >= 1.3,
@@ -147,7 +160,15 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B5",
             claim: "PPASMC tracks the arm joints better",
-            paper: "2.1x smaller over all 7 joints; joints 1-4: 0.0173 vs 0.080 deg, ratio 4.6".into(),
+            paper: {
+                let (ep, es) = (&PPASMC.joint_error_mean_deg, &SMC.joint_error_mean_deg);
+                let (mp, ms) = (mean(&ep[..4]), mean(&es[..4]));
+                format!(
+                    "{:.1}x smaller over all 7 joints; joints 1-4: {mp:.4} vs {ms:.3} deg, ratio {:.1}",
+                    mean(es) / mean(ep),
+                    ms / mp
+                )
+            },
             ours: format!(
                 "joints 1-4 mean {} vs {} deg, ratio SMC/PPASMC {}; PPASMC {} vs SMC {} deg",
                 num(a),
@@ -167,7 +188,10 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B6",
             claim: "PPASMC tracks the effector's sphere joints better",
-            paper: "~2x smaller (Fig. 17); Table 5 ratios 2.0, 1.17, 1.17".into(),
+            paper: {
+                let r = |k: usize| SMC.joint_error_mean_deg[k] / PPASMC.joint_error_mean_deg[k];
+                format!("~2x smaller (Fig. 17); Table 5 ratios {:.1}, {:.2}, {:.2}", r(4), r(5), r(6))
+            },
             ours: format!("ratios SMC/PPASMC {}, mean {}", nums(&ratios), num(m)),
             criterion: "per-joint ratio SMC/PPASMC >= 1.15 for each of joints 5-7 and mean of the three ratios >= 1.3",
             holds: ratios.iter().all(|&x| x >= 1.15) && m >= 1.3,
@@ -212,7 +236,7 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
         out.push(Claim {
             id: "B9",
             claim: "PPASMC keeps the tips closer to the face centres",
-            paper: "0.062 vs 0.075 m, ratio 0.83".into(),
+            paper: paper_pair(PPASMC.tip_distance_range, SMC.tip_distance_range, "m"),
             ours: format!("{} vs {} m, ratio {}", num(a), num(b), num(r)),
             criterion: "tip-to-face-centre distance range ratio PPASMC/SMC <= 0.95",
             holds: r <= 0.95,
@@ -220,7 +244,7 @@ pub fn paper_claims(ppasmc: &Summary, smc: &Summary, deformable: &Summary, undef
     }
     // B10: nutation weakened
     {
-        let ok = |m: &Summary| m.final_nutation < 1.414 && m.omega_y_final < m.omega_y_initial;
+        let ok = |m: &Summary| m.final_nutation < NUTATION_BOUND_DEG_S && m.omega_y_final < m.omega_y_initial;
         out.push(Claim {
             id: "B10",
             claim: "The nutation is weakened in both runs",
@@ -344,4 +368,28 @@ pub fn claims_csv(claims: &[Claim]) -> String {
         let _ = writeln!(csv, "{}", fields.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(","));
     }
     csv
+}
+
+/// The claims as a report table (`crate::report::Table`): id, claim, paper, ours, criterion,
+/// holds (yes/no).
+pub fn claims_table(claims: &[Claim]) -> Table {
+    let held = claims.iter().filter(|c| c.holds).count();
+    Table {
+        title: format!("The paper's claims ({held} of {} hold)", claims.len()),
+        header: ["id", "claim", "paper", "ours", "criterion", "holds"].map(String::from).to_vec(),
+        rows: claims
+            .iter()
+            .map(|c| {
+                vec![
+                    c.id.to_string(),
+                    c.claim.to_string(),
+                    c.paper.clone(),
+                    c.ours.clone(),
+                    c.criterion.to_string(),
+                    if c.holds { "yes" } else { "no" }.to_string(),
+                ]
+            })
+            .collect(),
+        note: "Why a claim does not hold: docs/reproduction.md.".into(),
+    }
 }
