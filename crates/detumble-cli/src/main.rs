@@ -3,7 +3,9 @@
 //! Exit codes: 0 success; 1 ran, but a stop rule or a paper claim was not met (or a run diverged);
 //! 2 error (bad input or failure), following ripgrep's convention.
 
+mod compare_cmd;
 mod dynamics_cmd;
+mod figures;
 mod paper_cmd;
 mod plot;
 mod sim_cmd;
@@ -11,6 +13,10 @@ mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+
+/// The commit this program was built from (`build.rs`; `unknown` outside a git checkout),
+/// recorded in every run's `manifest.json`.
+pub const COMMIT: &str = env!("DETUMBLE_GIT_COMMIT");
 
 /// Contact detumbling of tumbling space debris: dynamics, contact and control.
 #[derive(Parser, Debug)]
@@ -42,9 +48,9 @@ enum Command {
     /// List the built-in scenarios (or print one with every default filled in).
     Scenarios(sim_cmd::ScenariosArgs),
     /// Run both of the paper's studies and write the Table 5 comparison, data and figures.
-    Paper(sim_cmd::PaperArgs),
+    Paper(paper_cmd::PaperArgs),
     /// Compare the metrics of two or more runs side by side (Markdown and CSV).
-    Compare(sim_cmd::CompareArgs),
+    Compare(compare_cmd::CompareArgs),
     /// Run a parameter sweep or Monte Carlo over a scenario (docs/sweeps.md): cases.csv,
     /// results.csv, figures; resumable, on threads or as a Slurm job array.
     Sweep(sweep_cmd::SweepArgs),
@@ -64,7 +70,7 @@ fn exit_code(r: anyhow::Result<u8>) -> ExitCode {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Paper(a) => return exit_code(sim_cmd::run_paper(a)),
+        Command::Paper(a) => return exit_code(paper_cmd::run_paper(a)),
         Command::Run(a) => return exit_code(sim_cmd::run_run(a)),
         Command::Sweep(a) => return exit_code(sweep_cmd::run_sweep(a)),
         Command::Dynamics(a) => dynamics_cmd::run_dynamics(a),
@@ -75,7 +81,7 @@ fn main() -> ExitCode {
         Command::Adjust(a) => paper_cmd::run_adjust(a),
         Command::Robot(a) => paper_cmd::run_robot(a),
         Command::Scenarios(a) => sim_cmd::run_scenarios(a),
-        Command::Compare(a) => sim_cmd::run_compare(a),
+        Command::Compare(a) => compare_cmd::run_compare(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -23,8 +23,8 @@ pub mod robot;
 pub mod contact;
 pub mod control;
 pub mod sim;
-pub mod envelope;
 pub mod report;
+pub mod paper;
 pub mod sweep;
 
 pub use error::{Error, Result};

@@ -10,7 +10,7 @@ use crate::contact::{ContactMemory, ContactRecord};
 use crate::control::impedance::drive_reference;
 use crate::control::reference::Following;
 use crate::dynamics::{aba, forward_kinematics, reduced_forward_dynamics};
-use crate::math::{Force, Vec3};
+use crate::math::Force;
 use crate::model::Joint;
 use crate::robot::ik::{pose_references, PoseJet};
 

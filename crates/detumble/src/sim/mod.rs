@@ -15,7 +15,6 @@ mod arm;
 mod forward;
 pub mod record;
 pub mod metrics;
-pub mod claims;
 pub mod builtin;
 pub mod output;
 pub mod replay;
