@@ -250,3 +250,21 @@ fn ranges_include_their_ends() {
     assert!(((v[1] / v[0]) / (v[2] / v[1]) - 1.0).abs() < 1e-12, "{v:?}");
     assert!(((v[1] - 500.0).abs()) < 1e-9, "{v:?}");
 }
+
+#[test]
+fn the_shipped_sweeps_are_valid() {
+    // every case of every sweep in sweeps/ builds a valid scenario (what `detumble sweep`
+    // checks before running)
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let s = Sweep::parse(&text, &p.display().to_string(), &dir).unwrap_or_else(|e| panic!("{e}"));
+            assert!(s.case_count() >= 6, "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "sweeps found: {n}");
+}

@@ -96,9 +96,12 @@ pub(crate) fn build_arms(
     let ctl = &scenario.control;
     let mut arms = Vec::new();
     for (a, arm) in robot.arms.iter().enumerate() {
-        let beta: Vec<f64> = match ctl.beta_estimate {
-            BetaEstimate::Apparent => arm.dofs.iter().map(|&k| 1.0 / m_inv[(k, k)]).collect(),
-            BetaEstimate::Diagonal => arm.dofs.iter().map(|&k| rdata.mass_matrix_r[(k, k)]).collect(),
+        let beta: Vec<f64> = match (ctl.beta_blend, ctl.beta_estimate) {
+            (Some(b), _) => {
+                arm.dofs.iter().map(|&k| (1.0 - b) * rdata.mass_matrix_r[(k, k)] + b / m_inv[(k, k)]).collect()
+            }
+            (None, BetaEstimate::Apparent) => arm.dofs.iter().map(|&k| 1.0 / m_inv[(k, k)]).collect(),
+            (None, BetaEstimate::Diagonal) => arm.dofs.iter().map(|&k| rdata.mass_matrix_r[(k, k)]).collect(),
         };
         let beta_arr: [f64; 8] = std::array::from_fn(|k| beta[k]);
         let prefix = format!("control (arm {})", a + 1);

@@ -49,3 +49,20 @@ pub const BUILTIN: &[Builtin] = &[
 pub fn find(name: &str) -> Option<&'static Builtin> {
     BUILTIN.iter().find(|b| b.name == name)
 }
+
+impl super::Scenario {
+    /// The built-in scenario `name` (see [`BUILTIN`]) with `KEY=VALUE` overrides applied, as
+    /// `detumble run NAME --set KEY=VALUE` reads it; an unknown name is an error that lists the
+    /// built-in ones.
+    pub fn builtin(name: &str, overrides: &[&str]) -> crate::error::Result<super::Scenario> {
+        let b = find(name).ok_or_else(|| crate::error::Error::InvalidParameter {
+            field: "scenario".into(),
+            reason: format!(
+                "'{name}' is not a built-in scenario ({})",
+                BUILTIN.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+            ),
+        })?;
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        super::parse::parse_scenario(b.toml, &format!("built-in scenario '{}'", b.name), &overrides)
+    }
+}

@@ -74,6 +74,11 @@ pub struct ControlParams {
     /// inertia before its first update); the paper's `diagonal` by default. With a sampled
     /// (zero-order-hold) integrator use `apparent`.
     pub beta_estimate: BetaEstimate,
+    /// A blend of the two estimates instead of `beta_estimate`: `(1 - b) diagonal + b apparent`
+    /// per DOF, `b` in [0, 1] (none by default). For studies between the two (the paper's SMC
+    /// row sits between them; `sweeps/b2b4_transition.toml`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta_blend: Option<f64>,
     /// The control law and its gains (`[control.law]`, tagged by `kind`; default PPASMC with
     /// Table 4's gains).
     pub law: ControlLaw,
@@ -87,6 +92,7 @@ impl Default for ControlParams {
             wrist_on_measured_arm: true,
             force_filter: 0.02,
             beta_estimate: BetaEstimate::Diagonal,
+            beta_blend: None,
             law: ControlLaw::default(),
         }
     }
@@ -102,6 +108,7 @@ struct RawControl {
     wrist_on_measured_arm: Option<bool>,
     force_filter: Option<f64>,
     beta_estimate: Option<BetaEstimate>,
+    beta_blend: Option<f64>,
     // the old spelling
     kind: Option<ControllerKind>,
     smc_arm: Option<SmcGains>,
@@ -167,6 +174,7 @@ impl TryFrom<RawControl> for ControlParams {
             wrist_on_measured_arm: r.wrist_on_measured_arm.unwrap_or(d.wrist_on_measured_arm),
             force_filter: r.force_filter.unwrap_or(d.force_filter),
             beta_estimate: r.beta_estimate.unwrap_or(d.beta_estimate),
+            beta_blend: r.beta_blend,
         })
     }
 }
@@ -337,6 +345,11 @@ impl Scenario {
         }
         pos("base.omega_n", self.base.omega_n)?;
         pos("base.zeta", self.base.zeta)?;
+        if let Some(b) = self.control.beta_blend {
+            if !(0.0..=1.0).contains(&b) {
+                return Err(bad("control.beta_blend", format!("must be in [0, 1], got {}", num(b))));
+            }
+        }
         if !(self.control.force_filter.is_finite() && self.control.force_filter >= 0.0) {
             return Err(bad("control.force_filter", format!("must be >= 0, got {}", self.control.force_filter)));
         }
