@@ -14,7 +14,7 @@
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// Longest accepted run name [characters].
+/// Longest accepted run name \[characters\].
 pub const MAX_NAME_LEN: usize = 100;
 
 /// Marker file that every run folder detumble creates carries (its content names detumble).

@@ -9,7 +9,7 @@
 use crate::error::{Error, Result};
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 
-/// Longest accepted states file [bytes].
+/// Longest accepted states file \[bytes\].
 pub const MAX_TEXT_LEN: usize = 64 << 20;
 
 /// One state: configuration, velocity and optional joint forces (tree coordinates).

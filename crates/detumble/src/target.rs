@@ -18,11 +18,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Panel {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Edge lengths along the target body axes [m].
+    /// Edge lengths along the target body axes \[m\].
     pub size: [f64; 3],
-    /// Centre of the panel in the target body frame [m].
+    /// Centre of the panel in the target body frame \[m\].
     pub center: [f64; 3],
 }
 
@@ -30,10 +30,10 @@ pub struct Panel {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum TargetShape {
-    /// A box with edges `size` along body x, y, z [m] (default; with `panels`: box with panels).
+    /// A box with edges `size` along body x, y, z \[m\] (default; with `panels`: box with panels).
     #[default]
     Box,
-    /// A solid circular cylinder along body z: diameter `size[0] = size[1]`, length `size[2]` [m].
+    /// A solid circular cylinder along body z: diameter `size[0] = size[1]`, length `size[2]` \[m\].
     Cylinder,
 }
 
@@ -101,10 +101,10 @@ impl ContactFace {
 pub struct TargetParams {
     /// Shape of the main body (default `"box"`).
     pub shape: TargetShape,
-    /// Mass of the main body [kg] (paper Table 4: 500).
+    /// Mass of the main body \[kg\] (paper Table 4: 500).
     pub mass: f64,
-    /// Box: edge lengths along body x, y, z [m] (paper: 1 x 1 x 1); cylinder: its bounding box,
-    /// diameter, diameter, length [m].
+    /// Box: edge lengths along body x, y, z \[m\] (paper: 1 x 1 x 1); cylinder: its bounding box,
+    /// diameter, diameter, length \[m\].
     pub size: [f64; 3],
     /// Principal moments of the main body about its centre [kg m^2]; `None`: a solid
     /// homogeneous box, `m (b^2 + c^2) / 12` etc., or cylinder, `m (3 r^2 + L^2) / 12` (x, y)
@@ -114,9 +114,9 @@ pub struct TargetParams {
     /// `"-x"`, `"+y"`, `"-y"`, `"+z"`, `"-z"` for a box, `"side"`, `"+z"`, `"-z"` (caps) for a
     /// cylinder.
     pub contact_face: ContactFace,
-    /// Initial position of the body origin (main box centre), world frame [m] (paper: [6, 0, 0]).
+    /// Initial position of the body origin (main box centre), world frame \[m\] (paper: [6, 0, 0]).
     pub position: [f64; 3],
-    /// Initial attitude as roll, pitch, yaw (URDF convention) [deg].
+    /// Initial attitude as roll, pitch, yaw (URDF convention) \[deg\].
     pub attitude_rpy_deg: [f64; 3],
     /// Initial velocity of the body origin, world frame [m/s].
     pub velocity: [f64; 3],
@@ -151,7 +151,7 @@ pub fn box_inertia(mass: f64, size: &[f64; 3]) -> [f64; 3] {
 }
 
 /// Solid circular cylinder inertia about its centre, axis along z: `m (3 r^2 + L^2) / 12`
-/// (x, y) and `m r^2 / 2` (z) [kg m^2], for radius `r` [m] and length `L` [m].
+/// (x, y) and `m r^2 / 2` (z) [kg m^2], for radius `r` \[m\] and length `L` \[m\].
 pub fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> [f64; 3] {
     let t = mass * (3.0 * radius * radius + length * length) / 12.0;
     [t, t, 0.5 * mass * radius * radius]
@@ -160,16 +160,16 @@ pub fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> [f64; 3] {
 /// A convex solid in its own frame (centred at its origin, axes along the target body axes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solid {
-    /// A box of half-extents `half` [m].
+    /// A box of half-extents `half` \[m\].
     Box {
-        /// Half-extents along x, y, z [m].
+        /// Half-extents along x, y, z \[m\].
         half: Vec3,
     },
     /// A circular cylinder along z.
     Cylinder {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Half of its length [m].
+        /// Half of its length \[m\].
         half_length: f64,
     },
 }
@@ -177,14 +177,14 @@ pub enum Solid {
 /// A solid fixed on the target body: the main body or a panel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Part {
-    /// Centre of the solid in the target body frame [m].
+    /// Centre of the solid in the target body frame \[m\].
     pub center: Vec3,
     /// Its shape.
     pub solid: Solid,
 }
 
 impl Part {
-    /// A box part of half-extents `half` [m] centred at `center` (body frame) [m].
+    /// A box part of half-extents `half` \[m\] centred at `center` (body frame) \[m\].
     pub fn cuboid(center: Vec3, half: Vec3) -> Self {
         Part { center, solid: Solid::Box { half } }
     }
@@ -195,7 +195,7 @@ impl Part {
 /// twist).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Patch {
-    /// Patch point [m].
+    /// Patch point \[m\].
     pub point: Vec3,
     /// Its velocity [m/s].
     pub velocity: Vec3,
@@ -220,14 +220,14 @@ pub struct Target {
     pub model: Model,
     /// Shape of the main body, centred at the body origin.
     pub shape: Solid,
-    /// Half-extents of the main body's bounding box [m] (a box's own; for a cylinder
+    /// Half-extents of the main body's bounding box \[m\] (a box's own; for a cylinder
     /// `(r, r, L/2)`), centred at the body origin.
     pub half_size: Vec3,
     /// Arm 1's contact face (arm 2 presses the opposite one).
     pub contact_face: ContactFace,
     /// Arm 1's approach direction for a `"side"` patch: body +y at t = 0, world (unit).
     pub side_direction: Vec3,
-    /// Panels: (centre in body frame [m], half-extents [m]).
+    /// Panels: (centre in body frame \[m\], half-extents \[m\]).
     pub panel_boxes: Vec<(Vec3, Vec3)>,
     /// Initial configuration `[x y z qw qx qy qz]`.
     pub q0: [f64; 7],
@@ -379,7 +379,7 @@ impl Target {
         }
     }
 
-    /// Points whose hull bounds the target, body frame [m]: the corners of the main box (or
+    /// Points whose hull bounds the target, body frame \[m\]: the corners of the main box (or
     /// 32 points on the rims of a cylinder, the circumscribed 16-gon at each end) and of every
     /// panel.
     pub fn corners(&self) -> Vec<Vec3> {

@@ -12,9 +12,9 @@ use crate::target::Solid;
 /// Geometry of one sphere-box proximity, world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Proximity {
-    /// Signed gap between the sphere surface and the box [m] (negative: penetration).
+    /// Signed gap between the sphere surface and the box \[m\] (negative: penetration).
     pub gap: f64,
-    /// Closest point on the box surface, world frame [m] (the contact point).
+    /// Closest point on the box surface, world frame \[m\] (the contact point).
     pub point: Vec3,
     /// Unit normal of the box surface at `point`, pointing from the box to the sphere, world.
     pub normal: Vec3,

@@ -47,8 +47,8 @@ impl Default for FrictionLaw {
 }
 
 impl FrictionLaw {
-    /// Friction force on the tip [N] for normal force `fn_` [N], tangential slip velocity of the
-    /// tip relative to the surface `v_t` [m/s], bristle deflection `z` [m] and whether the tip
+    /// Friction force on the tip \[N\] for normal force `fn_` \[N\], tangential slip velocity of the
+    /// tip relative to the surface `v_t` [m/s], bristle deflection `z` \[m\] and whether the tip
     /// was slipping at the last step; also returns the deflection rate to integrate (the slip
     /// velocity for the bristle law, zero for the regularized law) and whether the tip slips.
     #[inline]

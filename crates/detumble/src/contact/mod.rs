@@ -52,22 +52,22 @@ impl ContactParams {
 pub struct Tip {
     /// Robot body carrying the tip.
     pub body: usize,
-    /// Sphere centre in the body frame [m].
+    /// Sphere centre in the body frame \[m\].
     pub center_body: Vec3,
-    /// Sphere radius [m].
+    /// Sphere radius \[m\].
     pub radius: f64,
 }
 
 /// What happened at one tip in the last evaluation (for outputs and the impedance loop).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ContactRecord {
-    /// Signed gap between the tip sphere and the nearest target part [m] (negative: contact).
+    /// Signed gap between the tip sphere and the nearest target part \[m\] (negative: contact).
     pub gap: f64,
     /// Whether the tip touches (gap < 0).
     pub in_contact: bool,
     /// Index of the nearest target part (0: main body, 1..: panels).
     pub target_part: usize,
-    /// Contact point on the target surface, world [m].
+    /// Contact point on the target surface, world \[m\].
     pub point: Vec3,
     /// Surface normal at the point (target to tip), world.
     pub normal: Vec3,
@@ -75,16 +75,16 @@ pub struct ContactRecord {
     pub penetration_rate: f64,
     /// Sliding velocity of the tip relative to the surface, world [m/s].
     pub slip_velocity: Vec3,
-    /// Normal force magnitude on the tip [N] (>= 0).
+    /// Normal force magnitude on the tip \[N\] (>= 0).
     pub normal_force: f64,
-    /// Friction force on the tip, world [N].
+    /// Friction force on the tip, world \[N\].
     pub friction_force: Vec3,
     /// Whether the tip slips (always true for regularized friction while sliding).
     pub slipping: bool,
 }
 
 impl ContactRecord {
-    /// Total force on the tip, world [N]; the target receives its opposite at `point`.
+    /// Total force on the tip, world \[N\]; the target receives its opposite at `point`.
     pub fn force_on_tip(&self) -> Vec3 {
         self.normal * self.normal_force + self.friction_force
     }
@@ -95,7 +95,7 @@ impl ContactRecord {
 pub struct ContactMemory {
     /// Approach speed at the start of the current contact [m/s] (0 when separated).
     pub impact_speed: Vec<f64>,
-    /// Stick-slip bristle deflection, world [m].
+    /// Stick-slip bristle deflection, world \[m\].
     pub deflection: Vec<Vec3>,
     /// Rate of the deflection from the last evaluation, world [m/s].
     pub deflection_rate: Vec<Vec3>,
@@ -212,7 +212,7 @@ impl ContactModel {
         }
     }
 
-    /// Advances the history by one step of `dt` [s] from the records of the state at the end of
+    /// Advances the history by one step of `dt` \[s\] from the records of the state at the end of
     /// the step: impact speeds are latched when a contact begins and cleared when it ends; the
     /// stick-slip deflection integrates the slip velocity while sticking and is projected onto
     /// the kinetic cone while slipping.

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Normal contact law (penetration `delta` > 0 [m], its rate `delta_dot` [m/s]).
+/// Normal contact law (penetration `delta` > 0 \[m\], its rate `delta_dot` [m/s]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
 pub enum NormalLaw {
@@ -37,7 +37,7 @@ impl Default for NormalLaw {
 }
 
 impl NormalLaw {
-    /// Normal force magnitude [N] at penetration `delta` [m] and rate `delta_dot` [m/s]
+    /// Normal force magnitude \[N\] at penetration `delta` \[m\] and rate `delta_dot` [m/s]
     /// (positive: approaching), for a contact that began with approach speed `v0` [m/s].
     /// Zero when separated and whenever the damper would pull.
     #[inline]

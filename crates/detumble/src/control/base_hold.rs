@@ -14,15 +14,15 @@ pub struct BaseHold {
     pub zeta: f64,
     /// Whether the position reference follows the target's body origin (relative station keeping).
     pub track_target: bool,
-    /// Base mass [kg].
+    /// Base mass \[kg\].
     pub mass: f64,
     /// Base inertia about its centre of mass, body frame [kg m^2].
     pub inertia_com: Mat3,
-    /// Base position held (world, at t = 0) [m].
+    /// Base position held (world, at t = 0) \[m\].
     pub position: Vec3,
     /// Base attitude held (`world_from_base` at t = 0).
     pub attitude: Mat3,
-    /// Target body origin at t = 0 (world) [m].
+    /// Target body origin at t = 0 (world) \[m\].
     pub target_p0: Vec3,
 }
 

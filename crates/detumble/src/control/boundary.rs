@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// A performance boundary: `alpha(t)` and its derivatives. Implement this for your own
 /// boundary; it must stay positive for all `t >= 0`.
 pub trait Boundary {
-    /// `(alpha, d alpha/dt, d^2 alpha/dt^2)` at time `t` [s] (alpha in the unit of the error).
+    /// `(alpha, d alpha/dt, d^2 alpha/dt^2)` at time `t` \[s\] (alpha in the unit of the error).
     fn eval(&self, t: f64) -> (f64, f64, f64);
 }
 
@@ -29,7 +29,7 @@ pub enum BoundaryFn {
         p1: f64,
         /// Bump sharpness `p2` [1/s^2].
         p2: f64,
-        /// Bump centre `p3` [s].
+        /// Bump centre `p3` \[s\].
         p3: f64,
         /// Floor `p4` (the steady width).
         p4: f64,

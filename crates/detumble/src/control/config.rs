@@ -60,9 +60,9 @@ pub struct PpasmcConfig {
     pub arm: PpasmcGains,
     /// Gains of the effector drive.
     pub claw: PpasmcGains,
-    /// Performance boundary of the arm joints [rad] (Table 4 `p_arm`).
+    /// Performance boundary of the arm joints \[rad\] (Table 4 `p_arm`).
     pub boundary_arm: BoundaryFn,
-    /// Performance boundary of the effector drive [m] (Table 4 `p_claw`).
+    /// Performance boundary of the effector drive \[m\] (Table 4 `p_claw`).
     pub boundary_claw: BoundaryFn,
     /// Funnel scales and clamp margin [-].
     pub funnel: Funnel,
@@ -152,7 +152,7 @@ impl ControlLaw {
 }
 
 /// Builds the controller of one arm: `beta` holds the model estimates of its DOFs (the joints,
-/// then the effector drive last; [kg m^2] and [kg]), which SMC uses as `beta_bar`, PPASMC as
+/// then the effector drive last; [kg m^2] and \[kg\]), which SMC uses as `beta_bar`, PPASMC as
 /// `beta_hat(0)` and computed torque as its inertia until the first dynamics update; `prefix`
 /// names the arm in errors (e.g. `control (arm 1)`).
 pub fn build(law: &ControlLaw, beta: &[f64], prefix: &str) -> Result<Box<dyn JointController + Send>> {

@@ -14,15 +14,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceParams {
-    /// Virtual mass `M_e` [kg].
+    /// Virtual mass `M_e` \[kg\].
     pub mass: f64,
     /// Virtual damping `C_e` [N s/m].
     pub damping: f64,
     /// Virtual stiffness `K_e` [N/m].
     pub stiffness: f64,
-    /// Desired total normal force of one effector `F_pr` [N].
+    /// Desired total normal force of one effector `F_pr` \[N\].
     pub force_ref: f64,
-    /// Limits of the adjustment `dx` [m].
+    /// Limits of the adjustment `dx` \[m\].
     pub limits: [f64; 2],
 }
 
@@ -60,7 +60,7 @@ impl ImpedanceParams {
 pub struct Impedance {
     /// Parameters.
     pub params: ImpedanceParams,
-    /// Adjustment `dx` [m].
+    /// Adjustment `dx` \[m\].
     pub dx: f64,
     /// Its rate [m/s].
     pub dx_dot: f64,
@@ -80,7 +80,7 @@ impl Impedance {
     }
 
     /// The acceleration `dx_ddot` [m/s^2] at the current state for the measured force
-    /// `f_measured` [N] (eq. 8 solved for it); also stored in `dx_ddot`.
+    /// `f_measured` \[N\] (eq. 8 solved for it); also stored in `dx_ddot`.
     pub fn rate(&mut self, f_measured: f64) -> f64 {
         self.dx_ddot = self.accel(self.dx, self.dx_dot, f_measured);
         self.dx_ddot
@@ -99,7 +99,7 @@ impl Impedance {
         }
     }
 
-    /// Advances the filter over `dt` [s] with the measured force `f_measured` [N] held (RK4),
+    /// Advances the filter over `dt` \[s\] with the measured force `f_measured` \[N\] held (RK4),
     /// then clamps `dx` to its limits (stopping it there).
     pub fn update(&mut self, f_measured: f64, dt: f64) {
         let (x, v) = (self.dx, self.dx_dot);

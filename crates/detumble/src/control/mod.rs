@@ -124,10 +124,10 @@ pub trait JointController {
         dq_de: &mut [f64],
         dq_dedot: &mut [f64],
     );
-    /// Advances the internal state (adaptive estimates) over `dt` [s] from the last
+    /// Advances the internal state (adaptive estimates) over `dt` \[s\] from the last
     /// `linearize` call.
     fn advance(&mut self, dt: f64);
-    /// One control period starting at time `t` [s] and lasting `dt` [s]: from errors `e`,
+    /// One control period starting at time `t` \[s\] and lasting `dt` \[s\]: from errors `e`,
     /// their rates `e_dot` and the reference accelerations `xr_ddot`, writes the commands `q`
     /// (held over the period) and advances any internal state over `dt`: the commands of
     /// `linearize` followed by `advance(dt)`, without the slopes.

@@ -11,9 +11,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Quintic {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// End time [s] (`> t0`).
+    /// End time \[s\] (`> t0`).
     pub t1: f64,
     /// Start value.
     pub x0: f64,
@@ -69,7 +69,7 @@ pub struct PoseGoal {
     pub omega: Vec3,
     /// Its angular acceleration [rad/s^2].
     pub alpha: Vec3,
-    /// Desired palm origin [m].
+    /// Desired palm origin \[m\].
     pub position: Vec3,
     /// Its velocity [m/s].
     pub velocity: Vec3,
@@ -140,7 +140,7 @@ pub struct WristFollowing {
     pub world_from_hand0: Mat3,
     /// Face normal at the start, world (unit).
     pub n0: Vec3,
-    /// Wrist angles at the start [rad].
+    /// Wrist angles at the start \[rad\].
     pub q0: [f64; 3],
     /// Sign of each wrist axis against +x, +y, +z (a mirrored arm turns about -x, +y, -z).
     pub axis_signs: [f64; 3],

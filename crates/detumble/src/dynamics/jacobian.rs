@@ -39,7 +39,7 @@ pub fn body_jacobian(model: &Model, data: &Data, body: usize, frame: Frame, out:
 }
 
 /// The `3 x nv` Jacobian of the world-frame linear velocity of a point fixed on `body`, given
-/// by its body-frame coordinates `point_body` [m]. Needs placements as for [`body_jacobian`].
+/// by its body-frame coordinates `point_body` \[m\]. Needs placements as for [`body_jacobian`].
 pub fn point_jacobian(model: &Model, data: &Data, body: usize, point_body: &Vec3, out: &mut DMatrix<f64>) {
     debug_assert_eq!(out.nrows(), 3);
     debug_assert_eq!(out.ncols(), model.nv());

@@ -3,9 +3,9 @@
 //! | function | writes in `Data` |
 //! |---|---|
 //! | [`forward_kinematics`] | `parent_from_body`, `world_from_body`, `v`, `a` |
-//! | [`rnea`] | kinematics + `f`, `tau` |
-//! | [`crba`] | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
-//! | [`aba`] | kinematics + `ia`, `pa`, `c`, `ddq` |
+//! | [`rnea`](fn@rnea) | kinematics + `f`, `tau` |
+//! | [`crba`](fn@crba) | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
+//! | [`aba`](fn@aba) | kinematics + `ia`, `pa`, `c`, `ddq` |
 //! | [`forward_dynamics_crba`] | `rnea` + `crba` + `chol`, `ddq` |
 //! | [`reduced_dynamics`] | tree quantities + `mass_matrix_r`, `bias_r` |
 //!

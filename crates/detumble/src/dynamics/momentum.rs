@@ -4,7 +4,7 @@ use super::Data;
 use crate::math::{Force, Vec3};
 use crate::model::Model;
 
-/// Centre of mass of the whole tree, world frame [m]; needs placements from kinematics.
+/// Centre of mass of the whole tree, world frame \[m\]; needs placements from kinematics.
 pub fn center_of_mass(model: &Model, data: &Data) -> Vec3 {
     let mut mc = Vec3::zeros();
     for (i, b) in model.bodies().iter().enumerate() {
@@ -29,7 +29,7 @@ pub fn momentum(model: &Model, data: &Data) -> Force {
     h
 }
 
-/// Kinetic energy `v^T M v / 2` [J]; needs twists from kinematics (with `v`).
+/// Kinetic energy `v^T M v / 2` \[J\]; needs twists from kinematics (with `v`).
 pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
     model.bodies().iter().enumerate().map(|(i, b)| b.inertia.kinetic_energy(&data.v[i])).sum()
 }

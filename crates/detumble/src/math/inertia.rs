@@ -8,7 +8,7 @@ use super::{skew, Force, Mat3, Mat6, Motion, Transform, Vec3};
 /// origin `i_o = I_c - m [c x]^2`; the 6 x 6 form is `[[i_o, [h x]], [[h x]^T, m 1]]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialInertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
     /// First mass moment `m c` in frame `F` [kg m].
     pub h: Vec3,
@@ -30,14 +30,14 @@ impl SpatialInertia {
         i_o: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     };
 
-    /// From mass [kg], centre of mass `com` in `F` [m] and rotational inertia about the centre
+    /// From mass \[kg\], centre of mass `com` in `F` \[m\] and rotational inertia about the centre
     /// of mass in `F`'s axes [kg m^2] (`mcI` in spatial_v2).
     pub fn from_com(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
         let cx = skew(&com);
         Self { mass, h: com * mass, i_o: inertia_com - cx * cx * mass }
     }
 
-    /// Centre of mass in `F` [m] (zero for a massless body).
+    /// Centre of mass in `F` \[m\] (zero for a massless body).
     pub fn com(&self) -> Vec3 {
         if self.mass > 0.0 {
             self.h / self.mass
@@ -111,7 +111,7 @@ impl SpatialInertia {
         m
     }
 
-    /// Kinetic energy of a body moving with twist `v` [J].
+    /// Kinetic energy of a body moving with twist `v` \[J\].
     #[inline]
     pub fn kinetic_energy(&self, v: &Motion) -> f64 {
         0.5 * v.dot(&self.mul_motion(v))

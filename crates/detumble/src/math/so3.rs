@@ -5,7 +5,7 @@
 
 use super::{skew, Mat3, Vec3};
 
-/// Rotation matrix of angle `angle` [rad] about the unit axis `axis` (Rodrigues).
+/// Rotation matrix of angle `angle` \[rad\] about the unit axis `axis` (Rodrigues).
 #[inline]
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
@@ -65,7 +65,7 @@ pub fn quat_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
     ]
 }
 
-/// Quaternion of the rotation vector `w` [rad] (SO(3) exponential).
+/// Quaternion of the rotation vector `w` \[rad\] (SO(3) exponential).
 #[inline]
 pub fn quat_exp(w: &Vec3) -> [f64; 4] {
     let th = w.norm();
@@ -75,7 +75,7 @@ pub fn quat_exp(w: &Vec3) -> [f64; 4] {
     [half.cos(), k * w.x, k * w.y, k * w.z]
 }
 
-/// Rotation vector [rad] of the unit quaternion `q` (SO(3) logarithm, angle in [0, pi]).
+/// Rotation vector \[rad\] of the unit quaternion `q` (SO(3) logarithm, angle in [0, pi]).
 #[inline]
 pub fn quat_log(q: &[f64; 4]) -> Vec3 {
     let (mut w, mut v) = (q[0], Vec3::new(q[1], q[2], q[3]));

@@ -20,7 +20,7 @@ pub struct Motion {
 pub struct Force {
     /// Moment about the frame origin, expressed in the frame of the vector [N m].
     pub ang: Vec3,
-    /// Force, expressed in the frame of the vector [N].
+    /// Force, expressed in the frame of the vector \[N\].
     pub lin: Vec3,
 }
 
@@ -128,7 +128,7 @@ impl Motion {
         Force { ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin), lin: self.ang.cross(&f.lin) }
     }
 
-    /// Power pairing `<self, f>` = f . m [W].
+    /// Power pairing `<self, f>` = f . m \[W\].
     #[inline]
     pub fn dot(&self, f: &Force) -> f64 {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
@@ -142,7 +142,7 @@ impl Motion {
 }
 
 impl Force {
-    /// Power pairing `<m, self>` [W].
+    /// Power pairing `<m, self>` \[W\].
     #[inline]
     pub fn dot(&self, m: &Motion) -> f64 {
         m.dot(self)

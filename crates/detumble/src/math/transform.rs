@@ -5,13 +5,13 @@ use super::{skew, Force, Mat3, Mat6, Motion, Vec3};
 /// Rigid transform `a_from_b`: maps coordinates expressed in frame `b` into frame `a`.
 ///
 /// `rot` is the rotation matrix `R_ab` (columns: `b`'s axes in `a`), `trans` the position
-/// of `b`'s origin expressed in `a` [m]. A point maps as `p_a = rot * p_b + trans`.
+/// of `b`'s origin expressed in `a` \[m\]. A point maps as `p_a = rot * p_b + trans`.
 /// This is Pinocchio's `SE3` (`aMb`); RBDA's `X` from `a` to `b` is `act_inv` here.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
     /// Rotation `R_ab` (coordinates in `b` to coordinates in `a`).
     pub rot: Mat3,
-    /// Origin of `b` expressed in `a` [m].
+    /// Origin of `b` expressed in `a` \[m\].
     pub trans: Vec3,
 }
 
@@ -32,7 +32,7 @@ impl Transform {
         Self { rot, trans }
     }
 
-    /// Pure translation by `trans` [m].
+    /// Pure translation by `trans` \[m\].
     #[inline]
     pub fn from_translation(trans: Vec3) -> Self {
         Self { rot: Mat3::identity(), trans }
@@ -64,13 +64,13 @@ impl Transform {
         Transform { rot: rt * other.rot, trans: rt * (other.trans - self.trans) }
     }
 
-    /// Maps a point from `b` to `a` [m].
+    /// Maps a point from `b` to `a` \[m\].
     #[inline]
     pub fn act_point(&self, p: &Vec3) -> Vec3 {
         self.rot * p + self.trans
     }
 
-    /// Maps a point from `a` to `b` [m].
+    /// Maps a point from `a` to `b` \[m\].
     #[inline]
     pub fn act_inv_point(&self, p: &Vec3) -> Vec3 {
         self.rot.tr_mul(&(p - self.trans))

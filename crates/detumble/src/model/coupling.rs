@@ -31,11 +31,11 @@ pub enum CouplingFn {
     /// `q_f = multiplier * atan2(r0, x) + offset`, i.e. `multiplier * atan(r0 / x) + offset` for
     /// `x > 0` (the deformable effector's finger angle, paper eq. 4).
     Atan {
-        /// Wheel radius `R0` [m] (same unit as `x`).
+        /// Wheel radius `R0` \[m\] (same unit as `x`).
         r0: f64,
         /// Gain on the angle [-].
         multiplier: f64,
-        /// Offset [rad].
+        /// Offset \[rad\].
         offset: f64,
     },
 }

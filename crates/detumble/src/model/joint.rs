@@ -8,12 +8,12 @@ use crate::math::{Force, Mat3, Motion, Transform, Vec3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Joint {
     /// Rotation about a unit `axis` (child-frame components, equal in both joint frames);
-    /// `q` [rad], `v` [rad/s].
+    /// `q` \[rad\], `v` [rad/s].
     Revolute {
         /// Unit rotation axis.
         axis: Vec3,
     },
-    /// Translation along a unit `axis`; `q` [m], `v` [m/s].
+    /// Translation along a unit `axis`; `q` \[m\], `v` [m/s].
     Prismatic {
         /// Unit translation axis.
         axis: Vec3,

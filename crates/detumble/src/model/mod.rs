@@ -28,7 +28,7 @@ pub struct Body {
     /// The joint model.
     pub joint: Joint,
     /// Placement of the joint's parent frame in the parent body frame (or world),
-    /// `parent_from_joint` [m].
+    /// `parent_from_joint` \[m\].
     pub placement: Transform,
     /// Spatial inertia of the body, in the body frame.
     pub inertia: SpatialInertia,
@@ -209,7 +209,7 @@ impl Model {
             }
         }
     }
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.inertia.mass).sum()
     }

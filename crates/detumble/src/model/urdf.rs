@@ -38,7 +38,7 @@ pub const MAX_MAGNITUDE: f64 = 1e12;
 /// Deepest element nesting accepted (a URDF nests 4 levels: robot, joint, origin).
 pub const MAX_DEPTH: usize = 64;
 
-/// Longest URDF document accepted [bytes].
+/// Longest URDF document accepted \[bytes\].
 pub const MAX_TEXT_LEN: usize = 64 << 20;
 
 /// Deepest element nesting of an XML text, by a linear scan (so a pathological document

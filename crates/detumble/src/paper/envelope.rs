@@ -15,7 +15,7 @@ use crate::target::Target;
 /// One sampled instant of the target's torque-free motion.
 #[derive(Clone, Copy, Debug)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// `world_from_body` pose of the target.
     pub pose: Transform,
@@ -60,27 +60,27 @@ pub struct EnvelopeReport {
     pub face_axis: (usize, f64),
     /// World axis (0, 1, 2) nearest the spin, along which jumps are measured.
     pub spin_axis: usize,
-    /// Cone half-angle: mean angle between the face normal and the angular momentum [rad].
+    /// Cone half-angle: mean angle between the face normal and the angular momentum \[rad\].
     pub cone_half_angle: f64,
-    /// Its range over the window (min, max) [rad]: constant for an isotropic body.
+    /// Its range over the window (min, max) \[rad\]: constant for an isotropic body.
     pub cone_half_angle_range: (f64, f64),
-    /// Maximum angle between the face normal and its initial direction [rad].
+    /// Maximum angle between the face normal and its initial direction \[rad\].
     pub max_tilt: f64,
-    /// Coning period of the face normal (time for the tilt to return to its minimum) [s].
+    /// Coning period of the face normal (time for the tilt to return to its minimum) \[s\].
     pub coning_period: f64,
     /// Largest transverse-to-spin ratio of the initial rate, per component [-] (paper: 5 %).
     pub nutation_ratio_component: f64,
     /// Total transverse-to-spin ratio `|omega_perp| / |omega_spin|` [-].
     pub nutation_ratio_total: f64,
     /// Envelope extents of all corners relative to the initial body origin, world axes:
-    /// `[[min_x, max_x], [min_y, max_y], [min_z, max_z]]` [m].
+    /// `[[min_x, max_x], [min_y, max_y], [min_z, max_z]]` \[m\].
     pub extents: [[f64; 2]; 3],
-    /// Face points as (distance from the face centre [m], peak-to-peak jump along the spin
-    /// axis [m]) on a 41 x 41 grid of the contact face.
+    /// Face points as (distance from the face centre \[m\], peak-to-peak jump along the spin
+    /// axis \[m\]) on a 41 x 41 grid of the contact face.
     pub jumps: Vec<(f64, f64)>,
-    /// Jump of the face centre [m].
+    /// Jump of the face centre \[m\].
     pub jump_center: f64,
-    /// Jump of each face corner [m].
+    /// Jump of each face corner \[m\].
     pub jump_corners: [f64; 4],
     /// Least-squares slope of jump against radius through the origin [-].
     pub jump_slope: f64,
@@ -99,7 +99,7 @@ pub const MAX_SAMPLES: f64 = 1e6;
 pub const MAX_STEPS: f64 = 5e7;
 
 /// Analyses the target's torque-free motion over about 1.5 spin periods, sampled at
-/// `dt_sample` [s] (integration at 1 ms or finer). A target at rest has no envelope, and the
+/// `dt_sample` \[s\] (integration at 1 ms or finer). A target at rest has no envelope, and the
 /// work is bounded: at most [`MAX_SAMPLES`] samples and [`MAX_STEPS`] steps, else an error
 /// naming the field to change. Every number of the report is checked finite.
 pub fn analyze(target: &Target, dt_sample: f64) -> crate::Result<EnvelopeReport> {

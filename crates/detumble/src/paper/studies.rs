@@ -15,10 +15,10 @@ use crate::sim::Scenario;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The metric window of Table 5's tracking-error and tip-distance rows (Simulation 2) [s].
+/// The metric window of Table 5's tracking-error and tip-distance rows (Simulation 2) \[s\].
 pub const METRIC_WINDOW: [f64; 2] = [400.0, 500.0];
 
-/// The time span of Simulation 1's comparison figures (Figs. 15-16) [s].
+/// The time span of Simulation 1's comparison figures (Figs. 15-16) \[s\].
 pub const SIM1_FIGURE_WINDOW: (f64, f64) = (0.0, 120.0);
 
 /// One run of the paper's studies.
@@ -43,8 +43,8 @@ pub const RUNS: [StudyRun; 4] = [
 /// How many runs go at once (one per core of the machines the paper's runs are sized for).
 pub const WORKERS: usize = 2;
 
-/// The time span of a run's figures that zoom in (gaps, torques, errors) [s]: the
-/// [`METRIC_WINDOW`] when the run (ending at `t_end` [s]) reaches its end, else the whole run.
+/// The time span of a run's figures that zoom in (gaps, torques, errors) \[s\]: the
+/// [`METRIC_WINDOW`] when the run (ending at `t_end` \[s\]) reaches its end, else the whole run.
 pub fn figure_window(t_end: f64) -> (f64, f64) {
     if t_end >= METRIC_WINDOW[1] {
         (METRIC_WINDOW[0], METRIC_WINDOW[1])
@@ -86,7 +86,7 @@ pub fn prepare(out: &Path, scenarios: &[Scenario]) -> Result<OutDir> {
 
 /// Watches the runs of [`run_all`] from its worker threads (progress display, log lines).
 pub trait RunObserver: Sync {
-    /// A run's progress callback, `(t, duration)` [s], called at every record.
+    /// A run's progress callback, `(t, duration)` \[s\], called at every record.
     type Progress: FnMut(f64, f64);
     /// A run starts; returns its progress callback.
     fn start(&self, scenario: &Scenario) -> Self::Progress;
@@ -178,7 +178,7 @@ impl Outcome {
     }
 
     /// `table5.md`: Table 5 beside the paper, the runs' status, Simulation 1's comparison, the
-    /// claims, and the wall time `wall` [s] of the whole study. `reports` as for [`Outcome::new`].
+    /// claims, and the wall time `wall` \[s\] of the whole study. `reports` as for [`Outcome::new`].
     pub fn markdown(&self, reports: &[RunReport], wall: f64) -> String {
         let mut md = String::new();
         let _ = writeln!(md, "# Reproduction of Table 5 (Simulation 2, 900 s): detumble against the paper\n");

@@ -5,23 +5,23 @@
 use crate::math::Vec3;
 pub use crate::robot::adjust::{table3, Adjustment, TABLE3_Q0_DEG};
 
-/// Table 3's joint changes for the arm-only adjustment [deg].
+/// Table 3's joint changes for the arm-only adjustment \[deg\].
 pub const TABLE3_DQ_DEG: [f64; 7] = [1.9, -0.02, 0.06, 0.07, -0.27, -0.32, -1.93];
-/// Table 3's initial tip-circle centre, world [m].
+/// Table 3's initial tip-circle centre, world \[m\].
 pub const CENTER0_M: [f64; 3] = [6.0, 1.5, 0.0];
-/// Table 3's final tip-circle centre (either adjustment), world [m].
+/// Table 3's final tip-circle centre (either adjustment), world \[m\].
 pub const CENTER1_M: [f64; 3] = [6.0, 1.7, 0.0];
-/// Table 3's initial drive position x_c [m].
+/// Table 3's initial drive position x_c \[m\].
 pub const XC0_M: f64 = 0.3464;
-/// Table 3's initial finger angle theta_p0 [deg] (erratum E3b: [`THETA0_ERRATUM_DEG`]).
+/// Table 3's initial finger angle theta_p0 \[deg\] (erratum E3b: [`THETA0_ERRATUM_DEG`]).
 pub const THETA0_DEG: f64 = 30.29;
-/// The initial finger angle the paper's geometry gives at [`XC0_M`] (erratum E3b) [deg].
+/// The initial finger angle the paper's geometry gives at [`XC0_M`] (erratum E3b) \[deg\].
 pub const THETA0_ERRATUM_DEG: f64 = 30.0;
-/// Table 3's drive change of the effector-only adjustment [m].
+/// Table 3's drive change of the effector-only adjustment \[m\].
 pub const DELTA_XC_M: f64 = -0.241;
-/// Table 3's tip-circle radius change of the effector-only adjustment [m].
+/// Table 3's tip-circle radius change of the effector-only adjustment \[m\].
 pub const DELTA_RC_M: f64 = 0.192;
-/// The paper's bound on the largest joint change of the arm-only adjustment [deg].
+/// The paper's bound on the largest joint change of the arm-only adjustment \[deg\].
 pub const MAX_JOINT_CHANGE_DEG: f64 = 2.0;
 
 /// One row of `detumble adjust`: the item, our value, the paper's (empty where it gives none).

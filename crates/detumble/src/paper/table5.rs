@@ -13,17 +13,17 @@ use std::fmt::Write as _;
 pub struct PaperColumn {
     /// Angular acceleration of the target, slope of `omega_y` [deg/s^2].
     pub angular_acceleration_y: f64,
-    /// Variation range of the target displacement, world [m].
+    /// Variation range of the target displacement, world \[m\].
     pub displacement_range: f64,
-    /// Mean in-contact normal force of effectors 1 and 2, world axes [N].
+    /// Mean in-contact normal force of effectors 1 and 2, world axes \[N\].
     pub normal_force_in_contact: [[f64; 3]; 2],
-    /// Mean resultant in-contact force on the target, world axes [N].
+    /// Mean resultant in-contact force on the target, world axes \[N\].
     pub force_in_contact: [f64; 3],
     /// Mean resultant in-contact torque on the target about its CoM, world axes [N m].
     pub torque_in_contact: [f64; 3],
-    /// Mean tracking error of arm 1's joints 1-7 over the metric window [deg].
+    /// Mean tracking error of arm 1's joints 1-7 over the metric window \[deg\].
     pub joint_error_mean_deg: [f64; 7],
-    /// Variation range of the tip-to-face-centre distance over the metric window [m].
+    /// Variation range of the tip-to-face-centre distance over the metric window \[m\].
     pub tip_distance_range: f64,
 }
 

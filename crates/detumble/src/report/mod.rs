@@ -25,7 +25,7 @@ const THREE_LICENSE: &str = include_str!("../../assets/report/three-LICENSE.txt"
 /// The page's style sheet.
 const STYLE_CSS: &str = include_str!("../../assets/report/report.css");
 
-/// Default replay rate [Hz].
+/// Default replay rate \[Hz\].
 pub const REPLAY_RATE: f64 = 20.0;
 /// Most bytes of raw `f32` frames a run's page carries (base64 adds a third; a 900 s run at
 /// 20 Hz has 8.6 MB); a page over its budget keeps every `k`-th frame.
@@ -40,7 +40,7 @@ pub const MAX_SERIES_POINTS: usize = 3000;
 pub struct Series {
     /// Legend label.
     pub label: String,
-    /// Abscissae (time [s] for time series).
+    /// Abscissae (time \[s\] for time series).
     pub x: Vec<f32>,
     /// Ordinates, in the figure's unit.
     pub y: Vec<f32>,

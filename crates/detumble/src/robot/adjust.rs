@@ -8,40 +8,40 @@ use crate::dynamics::{forward_kinematics, Data};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 
-/// Table 3's initial arm joint angles [deg].
+/// Table 3's initial arm joint angles \[deg\].
 pub const TABLE3_Q0_DEG: [f64; 7] = [16.95, 2.28, -37.15, -12.24, -5.07, 8.18, -64.26];
 
 /// Results of both adjustments for arm 1.
 #[derive(Clone, Debug)]
 pub struct Adjustment {
-    /// Retreat distance [m].
+    /// Retreat distance \[m\].
     pub retreat: f64,
-    /// Initial tip-circle centre (geometric centre of the three tips), world [m].
+    /// Initial tip-circle centre (geometric centre of the three tips), world \[m\].
     pub center0: Vec3,
     /// Effector axis `X_h` at the start, world.
     pub axis0: Vec3,
-    /// Initial drive position [m] and finger angle [rad].
+    /// Initial drive position \[m\] and finger angle \[rad\].
     pub xc0: f64,
-    /// Initial finger angle [rad].
+    /// Initial finger angle \[rad\].
     pub theta0: f64,
-    /// (a) drive position after the effector-only retreat [m].
+    /// (a) drive position after the effector-only retreat \[m\].
     pub xc1: f64,
-    /// (a) finger angle after it [rad].
+    /// (a) finger angle after it \[rad\].
     pub theta1: f64,
-    /// (a) change of the tip-circle radius [m].
+    /// (a) change of the tip-circle radius \[m\].
     pub delta_rc: f64,
-    /// (a) tip-circle centre after it, from forward kinematics [m].
+    /// (a) tip-circle centre after it, from forward kinematics \[m\].
     pub center_effector: Vec3,
-    /// (b) joint changes [rad].
+    /// (b) joint changes \[rad\].
     pub delta_q: [f64; 7],
-    /// (b) tip-circle centre after it [m].
+    /// (b) tip-circle centre after it \[m\].
     pub center_arm: Vec3,
     /// (b) solver report.
     pub ik: IkReport,
 }
 
-/// Runs Table 3 for arm 1 of `robot`: joints `q0` [rad] (both arms), drive `xc0` [m], retreat
-/// `retreat` [m] along `-X_h`.
+/// Runs Table 3 for arm 1 of `robot`: joints `q0` \[rad\] (both arms), drive `xc0` \[m\], retreat
+/// `retreat` \[m\] along `-X_h`.
 pub fn table3(robot: &Robot, q0: [f64; 7], xc0: f64, retreat: f64) -> Result<Adjustment> {
     let eff = &robot.effector;
     eff.check_xc(xc0).map_err(|r| Error::InvalidParameter { field: "xc0".into(), reason: r })?;

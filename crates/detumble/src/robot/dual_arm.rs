@@ -22,9 +22,9 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Error {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BaseParams {
-    /// Mass [kg] (not in the paper; default 2000).
+    /// Mass \[kg\] (not in the paper; default 2000).
     pub mass: f64,
-    /// Box edge lengths along base x, y, z [m] (default 2 x 4 x 2: the shoulders sit ~2 m apart
+    /// Box edge lengths along base x, y, z \[m\] (default 2 x 4 x 2: the shoulders sit ~2 m apart
     /// in y).
     pub size: [f64; 3],
     /// Principal moments about the centre of mass [kg m^2]; `None`: solid box
@@ -44,7 +44,7 @@ impl Default for BaseParams {
 pub struct ArmParams {
     /// Linear density of links 1-4 [kg/m] (Table 2: 5).
     pub link_density: f64,
-    /// Lengths of links 1-4 [m] (Table 2: 0.8, 2.5, 2.0, 1.0).
+    /// Lengths of links 1-4 \[m\] (Table 2: 0.8, 2.5, 2.0, 1.0).
     pub link_lengths: [f64; 4],
     /// Axial moments of links 1-4 [kg m^2] (Table 2: 0.0012, 0.0038, 0.0031, 0.0015); the
     /// transverse moments about the centre of mass are `m l^2 / 12` (Table 2 lists `m l^2 / 3`
@@ -54,10 +54,10 @@ pub struct ArmParams {
     pub joint_axes: [[f64; 3]; 4],
     /// Axes of the three wrist revolutes (default x, y, z: perpendicular, intersecting).
     pub wrist_axes: [[f64; 3]; 3],
-    /// Distance from the end of link 4 to the wrist centre / palm origin along link 4's x [m]
+    /// Distance from the end of link 4 to the wrist centre / palm origin along link 4's x \[m\]
     /// (default 0: the wrist is "three short joints").
     pub wrist_offset: f64,
-    /// Shoulder (joint 1) position of arm 1 in the base frame [m] (default (0.142, 1.993, 0), a
+    /// Shoulder (joint 1) position of arm 1 in the base frame \[m\] (default (0.142, 1.993, 0), a
     /// fit to Table 3); arm 2 is mirrored to (x, -y, z).
     pub shoulder: [f64; 3],
 }
@@ -80,32 +80,32 @@ impl Default for ArmParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HandParams {
-    /// Wheel radius `R0` [m] (paper: 0.2).
+    /// Wheel radius `R0` \[m\] (paper: 0.2).
     pub r0: f64,
-    /// Finger length [m] (paper: 0.5).
+    /// Finger length \[m\] (paper: 0.5).
     pub finger_length: f64,
-    /// Open limit of `x_c` [m] (Table 1: 0.05).
+    /// Open limit of `x_c` \[m\] (Table 1: 0.05).
     pub xc_min: f64,
-    /// Closed limit of `x_c` [m] (Table 1 corrected, erratum E3: 0.2 sqrt 3 = 0.3464).
+    /// Closed limit of `x_c` \[m\] (Table 1 corrected, erratum E3: 0.2 sqrt 3 = 0.3464).
     pub xc_max: f64,
-    /// Finger azimuths about `X_h` from `Y_h` towards `Z_h` [deg] (default 90, 210, 330).
+    /// Finger azimuths about `X_h` from `Y_h` towards `Z_h` \[deg\] (default 90, 210, 330).
     pub finger_azimuths_deg: [f64; 3],
-    /// Extra rotation of arm 2's fingers about its hand axis [deg] (default 180: the two hands'
+    /// Extra rotation of arm 2's fingers about its hand axis \[deg\] (default 180: the two hands'
     /// tips are then point-symmetric about the target's spin axis, so the friction forces of the
     /// two hands form a couple instead of adding up to a net force on the target).
     pub arm2_azimuth_offset_deg: f64,
-    /// Finger tip sphere radius [m] (default 0.025).
+    /// Finger tip sphere radius \[m\] (default 0.025).
     pub tip_radius: f64,
-    /// Wheel mass [kg] (paper: 0.8).
+    /// Wheel mass \[kg\] (paper: 0.8).
     pub wheel_mass: f64,
     /// Wheel principal moments along `X_h`, `Y_h`, `Z_h` [kg m^2] (paper prints
     /// diag(0.017, 0.017, 0.033); erratum E4: the polar moment belongs on the wheel axis `X_h`).
     pub wheel_inertia: [f64; 3],
-    /// Finger mass [kg] (paper: 2.5).
+    /// Finger mass \[kg\] (paper: 2.5).
     pub finger_mass: f64,
     /// Finger moments about the hinge in the finger frame [kg m^2] (paper: 7.65e-4, 0.208, 0.208).
     pub finger_inertia_hinge: [f64; 3],
-    /// Palm mass [kg] (not in the paper; default 2).
+    /// Palm mass \[kg\] (not in the paper; default 2).
     pub palm_mass: f64,
     /// Palm principal moments [kg m^2] (default: a 0.1 m radius, 0.05 m thick disc).
     pub palm_inertia: [f64; 3],
@@ -371,7 +371,7 @@ impl RobotParams {
 
 impl Robot {
     /// Reduced configuration with the base at the world origin (identity attitude), arm joint
-    /// angles `joints[arm]` [rad] and drive positions `xc[arm]` [m].
+    /// angles `joints[arm]` \[rad\] and drive positions `xc[arm]` \[m\].
     pub fn configuration(&self, joints: [[f64; 7]; 2], xc: [f64; 2]) -> Vec<f64> {
         let red = self.model.reduction();
         let mut q = vec![0.0; red.nq()];

@@ -17,21 +17,21 @@
 
 use crate::math::Vec3;
 
-/// Geometry and mass properties of one deformable effector. Lengths [m], masses [kg],
-/// inertias [kg m^2], angles [rad].
+/// Geometry and mass properties of one deformable effector. Lengths \[m\], masses \[kg\],
+/// inertias [kg m^2], angles \[rad\].
 #[derive(Clone, Debug, PartialEq)]
 pub struct EffectorGeometry {
-    /// Drive wheel radius `R0` [m] (paper: 0.2).
+    /// Drive wheel radius `R0` \[m\] (paper: 0.2).
     pub r0: f64,
-    /// Finger length from hinge to tip centre `l_f` [m] (paper: 0.5).
+    /// Finger length from hinge to tip centre `l_f` \[m\] (paper: 0.5).
     pub finger_length: f64,
-    /// Smallest drive position (fully open) [m] (paper Table 1: 0.05).
+    /// Smallest drive position (fully open) \[m\] (paper Table 1: 0.05).
     pub xc_min: f64,
-    /// Largest drive position (closed) [m] (Table 1 with erratum E3: 0.2 sqrt 3 = 0.3464).
+    /// Largest drive position (closed) \[m\] (Table 1 with erratum E3: 0.2 sqrt 3 = 0.3464).
     pub xc_max: f64,
-    /// Finger azimuths about `X_h`, measured from `Y_h` towards `Z_h` [rad].
+    /// Finger azimuths about `X_h`, measured from `Y_h` towards `Z_h` \[rad\].
     pub finger_azimuths: [f64; 3],
-    /// Radius of the spherical finger tip [m] (not in the paper; default 0.025).
+    /// Radius of the spherical finger tip \[m\] (not in the paper; default 0.025).
     pub tip_radius: f64,
 }
 
@@ -49,7 +49,7 @@ impl Default for EffectorGeometry {
 }
 
 impl EffectorGeometry {
-    /// Finger opening angle `theta = atan(R0 / x_c)` [rad].
+    /// Finger opening angle `theta = atan(R0 / x_c)` \[rad\].
     #[inline]
     pub fn theta(&self, xc: f64) -> f64 {
         self.r0.atan2(xc)
@@ -68,7 +68,7 @@ impl EffectorGeometry {
         2.0 * self.r0 * xc * xc_dot * xc_dot / (d * d) - self.r0 * xc_ddot / d
     }
 
-    /// Axial reach of the tip centres along `X_h`, `L_c = l_f cos theta` [m].
+    /// Axial reach of the tip centres along `X_h`, `L_c = l_f cos theta` \[m\].
     #[inline]
     pub fn axial_reach(&self, xc: f64) -> f64 {
         self.finger_length * xc / (xc * xc + self.r0 * self.r0).sqrt()
@@ -86,7 +86,7 @@ impl EffectorGeometry {
         (self.axial_reach(xc), l1 * xd, l2 * xd * xd + l1 * xdd)
     }
 
-    /// Tip-circle radius `r_c = l_f sin theta` [m].
+    /// Tip-circle radius `r_c = l_f sin theta` \[m\].
     #[inline]
     pub fn tip_circle_radius(&self, xc: f64) -> f64 {
         self.finger_length * self.r0 / (xc * xc + self.r0 * self.r0).sqrt()
@@ -100,7 +100,7 @@ impl EffectorGeometry {
     }
 
     /// Exact inverse of [`Self::axial_reach`]: `x_c = R0 L / sqrt(l_f^2 - L^2)` for
-    /// `0 < L < l_f` [m]; `None` outside that range.
+    /// `0 < L < l_f` \[m\]; `None` outside that range.
     #[inline]
     pub fn xc_from_reach(&self, reach: f64) -> Option<f64> {
         let l = self.finger_length;
@@ -110,7 +110,7 @@ impl EffectorGeometry {
         Some(self.r0 * reach / (l * l - reach * reach).sqrt())
     }
 
-    /// Tip centre of finger `p` in the hand frame [m].
+    /// Tip centre of finger `p` in the hand frame \[m\].
     pub fn tip_position(&self, xc: f64, p: usize) -> Vec3 {
         let th = self.theta(xc);
         let phi = self.finger_azimuths[p];

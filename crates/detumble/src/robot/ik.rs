@@ -14,9 +14,9 @@ use nalgebra::{DMatrix, DVector};
 pub struct IkGoal {
     /// The body carrying the point.
     pub body: usize,
-    /// The point in the body frame [m].
+    /// The point in the body frame \[m\].
     pub point_body: Vec3,
-    /// Desired world position of the point [m].
+    /// Desired world position of the point \[m\].
     pub position: Vec3,
     /// Desired world orientation of the body (`world_from_body` rotation), or `None` for a
     /// position-only goal.
@@ -32,14 +32,14 @@ pub struct IkGoal {
 pub struct IkReport {
     /// Iterations used.
     pub iterations: usize,
-    /// Final position error [m].
+    /// Final position error \[m\].
     pub position_error: f64,
-    /// Final orientation error [rad] (0 for position-only goals).
+    /// Final orientation error \[rad\] (0 for position-only goals).
     pub rotation_error: f64,
 }
 
 /// Moves the reduced coordinates `coords` (1-DOF joints; `dofs` their reduced velocity
-/// indices) of `q_r` by damped Gauss-Newton steps (damping `lambda` [m]) until the weighted
+/// indices) of `q_r` by damped Gauss-Newton steps (damping `lambda` \[m\]) until the weighted
 /// error falls below `tol` or the steps stop making progress (a joint step below 1e-12 rad:
 /// the goal is then met in the weighted least-squares sense). Returns the final errors, which
 /// the caller should check; fails with `InvalidParameter { field: "ik" }` after `max_iter`
@@ -132,7 +132,7 @@ pub struct PoseJet {
     pub omega: Vec3,
     /// Its angular acceleration [rad/s^2].
     pub alpha: Vec3,
-    /// Desired palm origin [m].
+    /// Desired palm origin \[m\].
     pub position: Vec3,
     /// Its velocity [m/s].
     pub velocity: Vec3,
@@ -169,7 +169,7 @@ impl PoseWork {
 
 /// Resolved-rate references of the seven arm joints of `arm` for a palm pose goal at the
 /// reduced configuration `q`: a few damped Gauss-Newton iterations refine the previous
-/// references `q_ref` [rad] (warm start), then `q_dot = A^-1 J^T W x_dot` and
+/// references `q_ref` \[rad\] (warm start), then `q_dot = A^-1 J^T W x_dot` and
 /// `q_ddot = A^-1 J^T W (x_ddot - Jdot q_dot)` with `A = J^T W J + lambda^2 1`,
 /// `W = diag(1, 1, 1, w^2, w^2, w^2)` (position first; the planar default arm cannot meet every
 /// 6-D goal exactly). Returns `(q, q_dot, q_ddot)` per joint [rad, rad/s, rad/s^2].

@@ -31,7 +31,7 @@ impl Simulation {
         &self.setup.contact
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn t(&self) -> f64 {
         self.plant.t
     }
@@ -109,7 +109,7 @@ impl Simulation {
         &self.ctl.arms[arm].reference
     }
 
-    /// Per-arm held commands (7 joint torques [N m], drive force [N]).
+    /// Per-arm held commands (7 joint torques [N m], drive force \[N\]).
     pub fn commands(&self, arm: usize) -> &[f64; 8] {
         &self.ctl.arms[arm].command
     }
@@ -119,7 +119,7 @@ impl Simulation {
         &self.ctl.arms[arm].error
     }
 
-    /// Per-arm impedance adjustment [m] and filtered force [N].
+    /// Per-arm impedance adjustment \[m\] and filtered force \[N\].
     pub fn impedance(&self, arm: usize) -> (f64, f64) {
         (self.ctl.arms[arm].impedance.dx, self.ctl.arms[arm].force_filtered)
     }
@@ -129,7 +129,7 @@ impl Simulation {
         self.ctl.arms[arm].controller.as_ref()
     }
 
-    /// Arm `arm`'s contact face centre, world frame, at the last evaluation [m].
+    /// Arm `arm`'s contact face centre, world frame, at the last evaluation \[m\].
     pub fn face_center(&self, arm: usize) -> Vec3 {
         self.setup.target.patch(arm, &self.work.tdata.world_from_body[0], &self.plant.vt).point
     }

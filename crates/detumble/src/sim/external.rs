@@ -14,10 +14,10 @@ use crate::contact::ContactRecord;
 use crate::error::{Error, Result};
 
 /// What a controller sees at a control update, per arm `a` (0: the arm at +y, 1: at -y) and
-/// controlled coordinate `k` (0-6: arm joints 1-7 [rad]; 7: the effector drive `x_c` [m]).
+/// controlled coordinate `k` (0-6: arm joints 1-7 \[rad\]; 7: the effector drive `x_c` \[m\]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observation {
-    /// Time of the update [s].
+    /// Time of the update \[s\].
     pub t: f64,
     /// Joint positions `x` [rad; m].
     pub q: [[f64; 8]; 2],
@@ -32,11 +32,11 @@ pub struct Observation {
     /// The built-in controllers' model estimates of each coordinate's inertia (`beta_bar` of
     /// SMC, `beta_hat(0)` of PPASMC, per `control.beta_estimate`) [kg m^2; kg].
     pub beta: [[f64; 8]; 2],
-    /// Filtered total normal force of each effector, the impedance loop's input [N].
+    /// Filtered total normal force of each effector, the impedance loop's input \[N\].
     pub force_filtered: [f64; 2],
-    /// Force on each fingertip (normal plus friction), world frame [N]; tips 0-2 on arm 0.
+    /// Force on each fingertip (normal plus friction), world frame \[N\]; tips 0-2 on arm 0.
     pub tip_force: Vec<[f64; 3]>,
-    /// Normal force magnitude on each fingertip [N].
+    /// Normal force magnitude on each fingertip \[N\].
     pub tip_normal_force: Vec<f64>,
     /// Whether each fingertip touches the target.
     pub tip_in_contact: Vec<bool>,
@@ -75,7 +75,7 @@ impl Observation {
 
 /// A joint controller run by the simulation at the control rate.
 pub trait ExternalController: Send {
-    /// Writes the commands `out[a][k]` (joint torques [N m], drive force [N]) for the
+    /// Writes the commands `out[a][k]` (joint torques [N m], drive force \[N\]) for the
     /// observation `obs`; they are held until the next update. An `Err` stops the step with
     /// [`SimError::Controller`].
     fn command(&mut self, obs: &Observation, out: &mut [[f64; 8]; 2]) -> std::result::Result<(), String>;

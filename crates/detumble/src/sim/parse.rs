@@ -24,7 +24,7 @@ pub const MIN_MAGNITUDE: f64 = 1e-30;
 /// Deepest nesting of tables and arrays accepted in a scenario file (the format uses 4).
 pub const MAX_DEPTH: usize = 32;
 
-/// Longest accepted scenario text [bytes].
+/// Longest accepted scenario text \[bytes\].
 pub const MAX_TEXT_LEN: usize = 1 << 20;
 
 /// Where each value of the input document was written: dotted path -> (byte span of the key and

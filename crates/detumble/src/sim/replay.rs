@@ -8,12 +8,12 @@ use crate::math::Transform;
 use crate::math::{Mat3, Vec3};
 use serde::Serialize;
 
-/// Floats per recorded pose: position `[x y z]` [m] and quaternion `[qx qy qz qw]`, world.
+/// Floats per recorded pose: position `[x y z]` \[m\] and quaternion `[qx qy qz qw]`, world.
 pub const POSE_LEN: usize = 7;
-/// Floats per hand: drive position `x_c` [m] and the three finger hinge angles [rad].
+/// Floats per hand: drive position `x_c` \[m\] and the three finger hinge angles \[rad\].
 pub const HAND_LEN: usize = 4;
-/// Floats per tip: contact force on the target, world `[Fx Fy Fz]` [N], and the normal force
-/// magnitude `F_n` [N].
+/// Floats per tip: contact force on the target, world `[Fx Fy Fz]` \[N\], and the normal force
+/// magnitude `F_n` \[N\].
 pub const TIP_LEN: usize = 4;
 
 /// A body drawn by the page from its recorded world pose.
@@ -23,7 +23,7 @@ pub struct SceneBody {
     pub name: String,
     /// `base`, `link` or `palm`.
     pub kind: &'static str,
-    /// Origins of its children's joint frames in this body's frame [m]: the page draws a strut
+    /// Origins of its children's joint frames in this body's frame \[m\]: the page draws a strut
     /// from the body origin to each.
     pub segments: Vec<[f64; 3]>,
 }
@@ -31,13 +31,13 @@ pub struct SceneBody {
 /// A finger on a palm: its joint placement in the palm frame and its hinge axis.
 #[derive(Clone, Debug, Serialize)]
 pub struct SceneFinger {
-    /// Hinge origin in the palm frame [m].
+    /// Hinge origin in the palm frame \[m\].
     pub position: [f64; 3],
     /// Hinge frame orientation in the palm frame, quaternion `[qx qy qz qw]`.
     pub quaternion: [f64; 4],
     /// Hinge axis in the hinge frame (unit).
     pub axis: [f64; 3],
-    /// Tip-sphere centre in the finger frame [m].
+    /// Tip-sphere centre in the finger frame \[m\].
     pub tip: [f64; 3],
 }
 
@@ -48,22 +48,22 @@ pub struct SceneHand {
     pub palm: usize,
     /// The three fingers.
     pub fingers: Vec<SceneFinger>,
-    /// Drive wheel radius `R0` [m].
+    /// Drive wheel radius `R0` \[m\].
     pub r0: f64,
-    /// Finger length, hinge to tip centre [m].
+    /// Finger length, hinge to tip centre \[m\].
     pub finger_length: f64,
-    /// Tip sphere radius [m].
+    /// Tip sphere radius \[m\].
     pub tip_radius: f64,
 }
 
 /// The target's shapes, in its body frame.
 #[derive(Clone, Debug, Serialize)]
 pub struct SceneTarget {
-    /// Half extents of the main box [m].
+    /// Half extents of the main box \[m\].
     pub half: [f64; 3],
-    /// Solar panels as `(centre, half extents)` [m].
+    /// Solar panels as `(centre, half extents)` \[m\].
     pub panels: Vec<([f64; 3], [f64; 3])>,
-    /// The marked corner `(+x, +y, +z)` of the main box [m] (drawn as a magenta sphere, always
+    /// The marked corner `(+x, +y, +z)` of the main box \[m\] (drawn as a magenta sphere, always
     /// visible, so that the attitude can be read off a picture).
     pub marker: [f64; 3],
     /// Outward normals of the contact faces (the faces the tips press on).
@@ -73,7 +73,7 @@ pub struct SceneTarget {
 /// Static description of what the page draws.
 #[derive(Clone, Debug, Serialize)]
 pub struct Scene {
-    /// Servicer base box edge lengths, body frame [m].
+    /// Servicer base box edge lengths, body frame \[m\].
     pub base_size: [f64; 3],
     /// Recorded bodies, in frame order.
     pub bodies: Vec<SceneBody>,
@@ -90,7 +90,7 @@ pub struct Scene {
 pub struct Layout {
     /// Floats per frame.
     pub frame_len: usize,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: usize,
     /// Target angular velocity, world [rad/s] (3 floats).
     pub omega: usize,
@@ -108,7 +108,7 @@ pub struct Layout {
 /// [`super::record::Recorder`] does it when built `with_replay`).
 #[derive(Clone, Debug)]
 pub struct Replay {
-    /// Recording rate [Hz].
+    /// Recording rate \[Hz\].
     pub rate: f64,
     /// What is drawn.
     pub scene: Scene,
@@ -145,7 +145,7 @@ fn arr(v: &Vec3) -> [f64; 3] {
 }
 
 impl Replay {
-    /// A replay of `sim` at `rate` [Hz], preallocated for the scenario's whole duration.
+    /// A replay of `sim` at `rate` \[Hz\], preallocated for the scenario's whole duration.
     pub fn new(sim: &Simulation, rate: f64) -> Self {
         let rate = if rate.is_finite() && rate > 0.0 { rate } else { 20.0 };
         let model = &sim.robot().model;

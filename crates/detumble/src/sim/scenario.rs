@@ -57,7 +57,7 @@ pub enum BetaEstimate {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawControl")]
 pub struct ControlParams {
-    /// Controller sample period [s] for the sampled integrators (zero-order hold; default
+    /// Controller sample period \[s\] for the sampled integrators (zero-order hold; default
     /// 1e-3). The continuous integrators (the default `bdf2`, `rosenbrock2`, `linearly_implicit`)
     /// evaluate the controllers at every plant step instead and ignore it.
     pub dt: f64,
@@ -68,7 +68,7 @@ pub struct ControlParams {
     /// hand and unload a tip); `false`: from link 4's nominal (held) orientation.
     pub wrist_on_measured_arm: bool,
     /// Time constant of the first-order filter on the measured normal force fed to the
-    /// impedance loop [s] (0: unfiltered; default 0.02).
+    /// impedance loop \[s\] (0: unfiltered; default 0.02).
     pub force_filter: f64,
     /// Initial inertia estimates (`beta_bar` of SMC, `beta_hat(0)` of PPASMC, computed torque's
     /// inertia before its first update); the paper's `diagonal` by default. With a sampled
@@ -186,14 +186,14 @@ pub struct EffectorPlan {
     /// `false`: the undeformable effector of Simulation 1 (drive locked at `xc_desired`, the
     /// impedance adjustment made by arm joints 1-4).
     pub deformable: bool,
-    /// Initial drive position [m] (Table 4: 0.1).
+    /// Initial drive position \[m\] (Table 4: 0.1).
     pub xc_initial: f64,
-    /// Desired drive position [m] (Table 4: 0.17).
+    /// Desired drive position \[m\] (Table 4: 0.17).
     pub xc_desired: f64,
-    /// Quintic schedule from `xc_initial` to `xc_desired` over `[t0, t1]` [s] (default [10, 30]).
+    /// Quintic schedule from `xc_initial` to `xc_desired` over `[t0, t1]` \[s\] (default [10, 30]).
     pub schedule: [f64; 2],
     /// Initial distance of the palm from the face along the hand axis, beyond the tips'
-    /// reach at `xc_desired` plus the tip radius [m]: 0 puts the tips on the face once the
+    /// reach at `xc_desired` plus the tip radius \[m\]: 0 puts the tips on the face once the
     /// fingers reach `xc_desired` (default 0).
     pub standoff: f64,
 }
@@ -246,14 +246,14 @@ pub struct Scenario {
     pub name: String,
     /// One-line description.
     pub description: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Plant integration step [s] (default 1e-3; with a sampled integrator it must divide
+    /// Plant integration step \[s\] (default 1e-3; with a sampled integrator it must divide
     /// `control.dt`).
     pub dt: f64,
     /// Integrator.
     pub integrator: IntegratorKind,
-    /// Recording interval [s] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
+    /// Recording interval \[s\] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
     pub record_dt: f64,
     /// Stop early once the target's |omega| falls below this [deg/s] (none by default).
     pub stop_omega_deg: Option<f64>,
@@ -297,7 +297,7 @@ impl Default for Scenario {
 /// Most records a run keeps in memory (one row of every channel per `record_dt`).
 pub const MAX_RECORDS: f64 = 1e6;
 
-/// Smallest plant step accepted [s].
+/// Smallest plant step accepted \[s\].
 pub const MIN_DT: f64 = 1e-7;
 
 /// Most plant steps a run may take.

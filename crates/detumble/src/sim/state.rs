@@ -14,12 +14,12 @@ use crate::configuration::check_vector;
 use crate::contact::ContactMemory;
 use crate::error::{Error, Result};
 
-/// Per-arm control state (the 8 controlled coordinates: joints 1-7 [rad], the drive `x_c` [m]).
+/// Per-arm control state (the 8 controlled coordinates: joints 1-7 \[rad\], the drive `x_c` \[m\]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmState {
     /// Impedance adjustment `(dx [m], dx_dot [m/s], dx_ddot [m/s^2])`.
     pub impedance: [f64; 3],
-    /// Filtered total normal force of the effector [N].
+    /// Filtered total normal force of the effector \[N\].
     pub force_filtered: f64,
     /// Its rate at the last continuous evaluation [N/s].
     pub force_rate: f64,
@@ -27,20 +27,20 @@ pub struct ArmState {
     pub controller: Vec<f64>,
     /// The controller's funnel clamp-event counter [-].
     pub clamp_events: u64,
-    /// Held commands (7 joint torques [N m], drive force [N]).
+    /// Held commands (7 joint torques [N m], drive force \[N\]).
     pub command: [f64; 8],
     /// Current references `(x_r, x_r_dot, x_r_ddot)` per coordinate [rad, rad/s, rad/s^2; m, m/s, m/s^2].
     pub reference: [[f64; 3]; 8],
     /// Tracking errors `e = x_r - x` at the last control update [rad; m].
     pub error: [f64; 8],
-    /// Full-pose following: the joint references the next update refines (warm start) [rad].
+    /// Full-pose following: the joint references the next update refines (warm start) \[rad\].
     pub full_ref: [f64; 7],
 }
 
 /// The whole state of a [`Simulation`] between two plant steps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimState {
-    /// Simulated time [s] (always `steps * dt`).
+    /// Simulated time \[s\] (always `steps * dt`).
     pub t: f64,
     /// Plant steps taken [-].
     pub steps: u64,

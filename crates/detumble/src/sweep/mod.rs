@@ -21,7 +21,7 @@ use crate::sim::Scenario;
 use random::Rng;
 use std::path::Path;
 
-/// Longest accepted spec or base-scenario text [bytes] (as for scenarios).
+/// Longest accepted spec or base-scenario text \[bytes\] (as for scenarios).
 pub const MAX_TEXT_LEN: usize = crate::sim::parse::MAX_TEXT_LEN;
 
 /// A checked sweep: its specification, the base scenario's text and the columns of its tables.
@@ -223,7 +223,7 @@ impl Sweep {
         &self.metrics
     }
 
-    /// The metric window `[t0, t1]` [s].
+    /// The metric window `[t0, t1]` \[s\].
     pub fn window(&self) -> [f64; 2] {
         self.window
     }

@@ -36,7 +36,7 @@ pub struct SweepSpec {
     /// empty: all of them.
     #[serde(default)]
     pub metrics: Vec<String>,
-    /// Window of the windowed metrics (joint errors, tip distance) `[t0, t1]` [s]; default the
+    /// Window of the windowed metrics (joint errors, tip distance) `[t0, t1]` \[s\]; default the
     /// last 100 s of the base scenario's duration (all of it if shorter).
     #[serde(default)]
     pub window: Option<[f64; 2]>,
