@@ -209,17 +209,14 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     let summary_json = if rec.is_empty() {
         "{}".to_string()
     } else {
-        serde_json::to_string(&summarize(&rec, METRIC_WINDOW)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+        let summary = summarize(&rec, METRIC_WINDOW).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        serde_json::to_string(&summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
     };
     let ts = PyDict::new(py);
     let units = PyDict::new(py);
-    for (n, col) in rec.names.iter().zip(std::mem::take(&mut rec.columns)) {
-        let (short, unit) = match n.split_once(" [") {
-            Some((s, u)) => (s, u.trim_end_matches(']')),
-            None => (n.as_str(), ""),
-        };
-        ts.set_item(short, PyArray1::from_vec(py, col))?;
-        units.set_item(short, unit)?;
+    for (c, col) in rec.channels.iter().zip(std::mem::take(&mut rec.columns)) {
+        ts.set_item(c.name.as_str(), PyArray1::from_vec(py, col))?;
+        units.set_item(c.name.as_str(), c.unit)?;
     }
     let kw = PyDict::new(py);
     kw.set_item("name", &sim.scenario().name)?;

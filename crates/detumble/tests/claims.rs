@@ -347,7 +347,7 @@ fn new_summary_fields_follow_the_recorded_columns() {
     let mut sim = Simulation::new(sc).unwrap();
     let mut rec = Recorder::new(&sim);
     sim.run(&mut rec, |_| {}).unwrap();
-    let s = metrics::summarize(&rec, [8.0, 12.0]);
+    let s = metrics::summarize(&rec, [8.0, 12.0]).unwrap();
     let col = |n: &str| rec.column(n).unwrap();
     let (t, wy, ty) = (col("t"), col("omega_y"), col("torque_y"));
     let (fx, fy, fz) = (col("force_x"), col("force_y"), col("force_z"));

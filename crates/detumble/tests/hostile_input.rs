@@ -40,7 +40,7 @@ fn a_run_that_records_nothing_still_has_a_summary() {
     let sim = Simulation::new(sc).unwrap();
     let rec = Recorder::new(&sim);
     assert!(rec.is_empty());
-    let s = summarize(&rec, [400.0, 500.0]);
+    let s = summarize(&rec, [400.0, 500.0]).unwrap();
     assert!(s.final_omega.is_nan() && s.omega_y_final.is_nan() && s.first_contact.is_nan());
 }
 

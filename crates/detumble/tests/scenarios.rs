@@ -36,7 +36,7 @@ fn builtin_scenarios_short_runs() {
         let mut rec = Recorder::new(&sim);
         let r = sim.run(&mut rec, |_| {});
         assert!(r.is_ok(), "{}: {r:?}", b.name);
-        let s = metrics::summarize(&rec, [20.0, 30.0]);
+        let s = metrics::summarize(&rec, [20.0, 30.0]).unwrap();
         let v = round(serde_json::to_value(&s).unwrap());
         insta::assert_json_snapshot!(b.name, v);
     }

@@ -161,7 +161,7 @@ fn an_external_smc_reproduces_the_built_in_one() {
         ext.run(&mut rb, |_| {}).unwrap();
         assert!(ra.column("tip1_gap").unwrap().iter().any(|g| *g < 0.0), "no contact");
         for (k, (ca, cb)) in ra.columns.iter().zip(&rb.columns).enumerate() {
-            assert_eq!(bits(ca), bits(cb), "{integrator:?}: channel {}", ra.names[k]);
+            assert_eq!(bits(ca), bits(cb), "{integrator:?}: channel {}", ra.channels[k].name);
         }
         let last = ext.observation().t;
         assert!((last - (ext.t() - 2e-3)).abs() < 1e-12, "last update at {last} s, one control period before the end");

@@ -90,7 +90,8 @@ fn table5_converges_under_step_halving(name: &str) {
     let (ra, reca) = run(a);
     let (rb, recb) = run(b);
     assert!(ra.is_ok() && rb.is_ok(), "{name}: {ra:?} {rb:?}");
-    let (ma, mb) = (metrics::summarize(&reca, [400.0, 500.0]), metrics::summarize(&recb, [400.0, 500.0]));
+    let (ma, mb) =
+        (metrics::summarize(&reca, [400.0, 500.0]).unwrap(), metrics::summarize(&recb, [400.0, 500.0]).unwrap());
     for ((name_a, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
         let change = if name_a.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
         assert!(change < 0.01, "{name} {name_a}: {x} (1 ms) vs {y} (0.5 ms), change {change:.2e}");
@@ -122,7 +123,8 @@ fn bdf2_and_rosenbrock_agree() {
         let (ra, reca) = run(a);
         let (rb, recb) = run(b);
         assert!(ra.is_ok() && rb.is_ok());
-        let (ma, mb) = (metrics::summarize(&reca, [150.0, 200.0]), metrics::summarize(&recb, [150.0, 200.0]));
+        let (ma, mb) =
+            (metrics::summarize(&reca, [150.0, 200.0]).unwrap(), metrics::summarize(&recb, [150.0, 200.0]).unwrap());
         for ((n, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
             let change = if n.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
             assert!(change < 0.01, "{name} {n}: {x} (bdf2) vs {y} (rosenbrock2), change {change:.2e}");

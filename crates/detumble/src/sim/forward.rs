@@ -218,8 +218,7 @@ impl Forward<'_> {
             let p = setup.target.patch(a, wt, vt);
             let (n, nd, ndd) = (p.normal, p.normal_rate, p.normal_acc);
             if arm.wrist.mode == Following::Full {
-                let g =
-                    arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
+                let g = arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
                 let goal = PoseJet {
                     rotation: g.rotation,
                     omega: g.omega,

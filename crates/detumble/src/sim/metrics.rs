@@ -2,6 +2,7 @@
 //! effort, final rate and nutation. Computed from a [`Recorder`]'s columns.
 
 use super::record::Recorder;
+use crate::error::Result;
 use serde::Serialize;
 
 /// Summary of one run.
@@ -74,8 +75,17 @@ pub struct Summary {
     pub window: [f64; 2],
 }
 
-fn col<'a>(r: &'a Recorder, name: &str) -> &'a [f64] {
-    r.column(name).unwrap_or_else(|| panic!("recorder has channel {name}"))
+fn col<'a>(r: &'a Recorder, name: &str) -> Result<&'a [f64]> {
+    r.require(name)
+}
+
+/// An array of `N` values from a fallible `f(k)`.
+fn try_array<const N: usize>(mut f: impl FnMut(usize) -> Result<f64>) -> Result<[f64; N]> {
+    let mut a = [0.0; N];
+    for (k, x) in a.iter_mut().enumerate() {
+        *x = f(k)?;
+    }
+    Ok(a)
 }
 
 fn mean(x: impl Iterator<Item = f64>) -> f64 {
@@ -92,16 +102,17 @@ fn mean(x: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Computes the summary; `window` is the metric window [s] for tracking errors and tip
-/// distances (the paper's 400-500 s; clipped to the run).
-pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
-    let t = col(r, "t");
+/// distances (the paper's 400-500 s; clipped to the run). A channel missing from `r` is an
+/// [`crate::Error::InvalidParameter`] that names it.
+pub fn summarize(r: &Recorder, window: [f64; 2]) -> Result<Summary> {
+    let t = col(r, "t")?;
     let n = t.len();
     let tend = t.last().copied().unwrap_or(0.0);
     let window = if window[0] < tend { [window[0], window[1].min(tend)] } else { [0.8 * tend, tend] };
     let in_win: Vec<usize> = (0..n).filter(|&i| t[i] >= window[0] && t[i] <= window[1]).collect();
     let n_tips = (0..).take_while(|k| r.index(&format!("tip{}_gap", k + 1)).is_some()).count();
-    let gaps: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_gap", k + 1))).collect();
-    let tip_fn: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_Fn", k + 1))).collect();
+    let gaps: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_gap", k + 1))).collect::<Result<_>>()?;
+    let tip_fn: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_Fn", k + 1))).collect::<Result<_>>()?;
     let touching = |k: usize, i: usize| gaps[k][i] < 0.0;
     let first = (0..n).find(|&i| (0..n_tips).any(|k| touching(k, i)));
     let first_contact = first.map(|i| t[i]).unwrap_or(f64::NAN);
@@ -110,7 +121,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         None => Vec::new(),
     };
     // row 1: slope of omega_y after first contact
-    let wy = col(r, "omega_y");
+    let wy = col(r, "omega_y")?;
     let slope = {
         let m = after.len() as f64;
         if m < 2.0 {
@@ -124,7 +135,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         }
     };
     // row 2: displacement range
-    let pos: Vec<&[f64]> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect();
+    let pos: Vec<&[f64]> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let disp: Vec<f64> = (0..n)
         .map(|i| {
             ((pos[0][i] - pos[0][0]).powi(2) + (pos[1][i] - pos[1][0]).powi(2) + (pos[2][i] - pos[2][0]).powi(2)).sqrt()
@@ -143,7 +154,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         }
     };
     let displacement_range = range(&mut disp.iter().copied());
-    let base: Vec<&[f64]> = ["base_x", "base_y", "base_z"].iter().map(|c| col(r, c)).collect();
+    let base: Vec<&[f64]> = ["base_x", "base_y", "base_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let rel = |i: usize, a: usize| (pos[a][i] - base[a][i]) - (pos[a][0] - base[a][0]);
     let displacement_range_relative =
         range(&mut (0..n).map(|i| (rel(i, 0).powi(2) + rel(i, 1).powi(2) + rel(i, 2).powi(2)).sqrt()));
@@ -157,7 +168,7 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
     for a in 0..2 {
         let idx: Vec<usize> = after.iter().copied().filter(|&i| arm_touch(a, i)).collect();
         for (d, ax) in ["x", "y", "z"].iter().enumerate() {
-            let c = col(r, &format!("arm{}_Fn_{ax}", a + 1));
+            let c = col(r, &format!("arm{}_Fn_{ax}", a + 1))?;
             normal_force_in_contact[a][d] = mean(idx.iter().map(|&i| c[i]));
         }
         let tips_fn = |i: usize| (3 * a..3 * a + 3).map(|k| tip_fn[k][i]).sum::<f64>();
@@ -168,38 +179,41 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         normal_force_cv[a] = var.sqrt() / m;
     }
     let any: Vec<usize> = after.iter().copied().filter(|&i| (0..n_tips).any(|k| touching(k, i))).collect();
-    let mean_of = |name: &str, idx: &[usize]| {
-        let c = col(r, name);
-        mean(idx.iter().map(|&i| c[i]))
+    let mean_of = |name: &str, idx: &[usize]| -> Result<f64> {
+        let c = col(r, name)?;
+        Ok(mean(idx.iter().map(|&i| c[i])))
     };
-    let mean_abs_of = |name: &str, idx: &[usize]| {
-        let c = col(r, name);
-        mean(idx.iter().map(|&i| c[i].abs()))
+    let mean_abs_of = |name: &str, idx: &[usize]| -> Result<f64> {
+        let c = col(r, name)?;
+        Ok(mean(idx.iter().map(|&i| c[i].abs())))
     };
-    let force_in_contact = std::array::from_fn(|d| mean_of(["force_x", "force_y", "force_z"][d], &any));
-    let torque_in_contact = std::array::from_fn(|d| mean_of(["torque_x", "torque_y", "torque_z"][d], &any));
+    let force_in_contact = try_array(|d| mean_of(["force_x", "force_y", "force_z"][d], &any))?;
+    let torque_in_contact = try_array(|d| mean_of(["torque_x", "torque_y", "torque_z"][d], &any))?;
     let torque_y_peak = if after.is_empty() {
         f64::NAN
     } else {
-        let c = col(r, "torque_y");
+        let c = col(r, "torque_y")?;
         after.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
     };
-    let torque_y_mean_abs = mean_abs_of("torque_y", &any);
+    let torque_y_mean_abs = mean_abs_of("torque_y", &any)?;
     let force_in_contact_norm_mean = {
-        let f: Vec<&[f64]> = ["force_x", "force_y", "force_z"].iter().map(|c| col(r, c)).collect();
+        let f: Vec<&[f64]> = ["force_x", "force_y", "force_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
         mean(any.iter().map(|&i| (f[0][i] * f[0][i] + f[1][i] * f[1][i] + f[2][i] * f[2][i]).sqrt()))
     };
     // rows 5, 6 over the window
-    let joint_error_mean_deg = std::array::from_fn(|k| mean_abs_of(&format!("arm1_e{}", k + 1), &in_win).to_degrees());
-    let xc_error_mean = std::array::from_fn(|a| mean_abs_of(&format!("arm{}_e_xc", a + 1), &in_win));
-    let xc_error_peak = std::array::from_fn(|a| {
-        let c = col(r, &format!("arm{}_e_xc", a + 1));
-        in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
-    });
-    let tip_distance_range = mean((0..n_tips).map(|k| {
-        let c = col(r, &format!("tip{}_center_distance", k + 1));
-        range(&mut in_win.iter().map(|&i| c[i]))
-    }));
+    let joint_error_mean_deg = try_array(|k| Ok(mean_abs_of(&format!("arm1_e{}", k + 1), &in_win)?.to_degrees()))?;
+    let xc_error_mean = try_array(|a| mean_abs_of(&format!("arm{}_e_xc", a + 1), &in_win))?;
+    let xc_error_peak = try_array(|a| {
+        let c = col(r, &format!("arm{}_e_xc", a + 1))?;
+        Ok(in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max))
+    })?;
+    let tip_distance_range = {
+        let ranges = (0..n_tips).map(|k| {
+            let c = col(r, &format!("tip{}_center_distance", k + 1))?;
+            Ok(range(&mut in_win.iter().map(|&i| c[i])))
+        });
+        mean(ranges.collect::<Result<Vec<f64>>>()?.into_iter())
+    };
     let tip_duty = (0..n_tips)
         .map(|k| {
             if after.is_empty() {
@@ -210,20 +224,20 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         })
         .collect();
     let clamp_events =
-        std::array::from_fn(|a| col(r, &format!("arm{}_clamp_events", a + 1)).last().copied().unwrap_or(0.0));
+        try_array(|a| Ok(col(r, &format!("arm{}_clamp_events", a + 1))?.last().copied().unwrap_or(0.0)))?;
     let qname = |k: usize| if k < 7 { format!("arm1_Q{}", k + 1) } else { "arm1_Q_xc".to_string() };
-    let peak_command = std::array::from_fn(|k| {
-        let c = col(r, &qname(k));
-        in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max)
-    });
-    let command_variation = std::array::from_fn(|k| {
-        let c = col(r, &qname(k));
-        in_win.windows(2).map(|w| (c[w[1]] - c[w[0]]).abs()).sum()
-    });
+    let peak_command = try_array(|k| {
+        let c = col(r, &qname(k))?;
+        Ok(in_win.iter().map(|&i| c[i].abs()).fold(0.0, f64::max))
+    })?;
+    let command_variation = try_array(|k| {
+        let c = col(r, &qname(k))?;
+        Ok(in_win.windows(2).map(|w| (c[w[1]] - c[w[0]]).abs()).sum())
+    })?;
     // the last record (NaN when the run recorded nothing, e.g. it failed on its first step)
     let last = |c: &[f64]| c.last().copied().unwrap_or(f64::NAN);
-    let w_end = [last(col(r, "omega_x")), last(wy), last(col(r, "omega_z"))];
-    Summary {
+    let w_end = [last(col(r, "omega_x")?), last(wy), last(col(r, "omega_z")?)];
+    Ok(Summary {
         duration: tend,
         first_contact,
         angular_acceleration_y: slope,
@@ -253,5 +267,5 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Summary {
         omega_y_initial: wy.first().copied().unwrap_or(f64::NAN),
         omega_y_final: last(wy),
         window,
-    }
+    })
 }

@@ -13,6 +13,7 @@ pub mod parse;
 mod placement;
 mod arm;
 mod forward;
+pub mod observer;
 pub mod record;
 pub mod metrics;
 pub mod builtin;
@@ -25,6 +26,7 @@ mod access;
 mod arm_dynamics;
 
 pub use external::{ExternalController, Observation};
+pub use observer::Observer;
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 
@@ -41,7 +43,6 @@ use crate::target::Target;
 use arm::ArmControl;
 use forward::{Forward, Stage};
 use integrator::{Integrator, Parts};
-use record::Recorder;
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -272,9 +273,9 @@ impl Simulation {
         self.step_recording(None)
     }
 
-    /// [`Simulation::step`], pushing the state at the start of the step (after its control
-    /// update) into `recorder` if one is given.
-    pub fn step_recording(&mut self, recorder: Option<&mut Recorder>) -> std::result::Result<(), SimError> {
+    /// [`Simulation::step`], showing the state at the start of the step (after its control
+    /// update) to `observer` if one is given.
+    pub fn step_recording(&mut self, observer: Option<&mut dyn Observer>) -> std::result::Result<(), SimError> {
         let p = &self.plant;
         finite("robot.q", &p.q, p.t)?;
         finite("robot.v", &p.v, p.t)?;
@@ -282,9 +283,9 @@ impl Simulation {
         finite("target.v", &p.vt, p.t)?;
         let dt = self.setup.scenario.dt;
         let (mut parts, integrator) = self.parts();
-        integrator.begin(&mut parts, recorder.is_some())?;
-        if let Some(r) = recorder {
-            r.push(self);
+        integrator.begin(&mut parts, observer.is_some())?;
+        if let Some(o) = observer {
+            o.observe(self);
         }
         let (mut parts, integrator) = self.parts();
         integrator.finish(&mut parts, dt)?;
@@ -297,15 +298,15 @@ impl Simulation {
         Ok(())
     }
 
-    /// Runs to the scenario's end (or its stop rule), recording every `record_dt` into
-    /// `recorder` and calling `progress(t)` at each record. On divergence the recorder keeps
+    /// Runs to the scenario's end (or its stop rule), showing the state every `record_dt` to
+    /// `observer` and calling `progress(t)` at each record. On divergence the observer has seen
     /// everything up to the failure and the error is returned.
     pub fn run(
         &mut self,
-        recorder: &mut Recorder,
+        observer: &mut dyn Observer,
         mut progress: impl FnMut(f64),
     ) -> std::result::Result<StopReason, SimError> {
-        let stop = self.run_while(recorder, |t| {
+        let stop = self.run_while(observer, |t| {
             progress(t);
             true
         })?;
@@ -316,7 +317,7 @@ impl Simulation {
     /// to go on; `Ok(None)` when it stopped the run (e.g. on an interrupt).
     pub fn run_while(
         &mut self,
-        recorder: &mut Recorder,
+        observer: &mut dyn Observer,
         mut progress: impl FnMut(f64) -> bool,
     ) -> std::result::Result<Option<StopReason>, SimError> {
         let sc = &self.setup.scenario;
@@ -324,7 +325,7 @@ impl Simulation {
         let per_record = self.setup.control_every * self.setup.record_every;
         while self.plant.steps < total {
             if self.plant.steps.is_multiple_of(per_record) {
-                self.step_recording(Some(recorder))?;
+                self.step_recording(Some(&mut *observer))?;
                 if !progress(self.plant.t) {
                     return Ok(None);
                 }

@@ -95,7 +95,7 @@ pub fn run_to_folder_with(
         Ok(StopReason::Detumbled) => ("detumbled", None),
         Err(e) => ("diverged", Some(e.to_string())),
     };
-    let summary = summarize(&rec, window);
+    let summary = summarize(&rec, window)?;
     let mut report = RunReport {
         name: name.clone(),
         status: status.into(),

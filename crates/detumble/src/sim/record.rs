@@ -1,14 +1,15 @@
 //! Time-series recording: named channels with units, kept in memory (columns) and streamed to
 //! CSV as the run goes, so an interrupted run leaves a valid file.
 
-use super::Simulation;
+use super::{Observer, Simulation};
+use crate::error::{Error, Result};
 use crate::math::Vec3;
 use std::io::Write;
 
 /// Columnar time series of a run.
 pub struct Recorder {
-    /// Channel names with units, e.g. `omega_y [deg/s]`.
-    pub names: Vec<String>,
+    /// The channels, one per column, in CSV order (e.g. `omega_y` in `deg/s`).
+    pub channels: Vec<Channel>,
     /// One column per channel.
     pub columns: Vec<Vec<f64>>,
     row: Vec<f64>,
@@ -18,58 +19,79 @@ pub struct Recorder {
     pub replay: Option<super::replay::Replay>,
 }
 
+/// One recorded channel: its name and its unit.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Channel {
+    /// Name without the unit, e.g. `omega_y` (world frame unless the name says otherwise).
+    pub name: String,
+    /// Unit, e.g. `deg/s` (`-` for a count).
+    pub unit: &'static str,
+}
+
+impl Channel {
+    /// A channel `name` [`unit`].
+    fn new(name: String, unit: &'static str) -> Self {
+        Channel { name, unit }
+    }
+
+    /// The CSV heading `name [unit]`, e.g. `omega_y [deg/s]`.
+    pub fn heading(&self) -> String {
+        format!("{} [{}]", self.name, self.unit)
+    }
+}
+
 const AXES: [&str; 3] = ["x", "y", "z"];
 
 impl Recorder {
     /// A recorder with the channels of `sim` (2 arms x 8 DOF, 6 tips).
     pub fn new(sim: &Simulation) -> Self {
-        let mut names: Vec<String> = vec!["t [s]".into()];
+        let mut names: Vec<Channel> = vec![Channel::new("t".into(), "s")];
         for a in AXES {
-            names.push(format!("omega_{a} [deg/s]"));
+            names.push(Channel::new(format!("omega_{a}"), "deg/s"));
         }
         for a in AXES {
-            names.push(format!("target_{a} [m]"));
+            names.push(Channel::new(format!("target_{a}"), "m"));
         }
         for a in AXES {
-            names.push(format!("force_{a} [N]"));
+            names.push(Channel::new(format!("force_{a}"), "N"));
         }
         for a in AXES {
-            names.push(format!("torque_{a} [N m]"));
+            names.push(Channel::new(format!("torque_{a}"), "N m"));
         }
-        names.push("base_attitude_error [rad]".into());
+        names.push(Channel::new("base_attitude_error".into(), "rad"));
         for a in AXES {
-            names.push(format!("base_{a} [m]"));
+            names.push(Channel::new(format!("base_{a}"), "m"));
         }
         for arm in 1..=2 {
             for k in 1..=7 {
-                names.push(format!("arm{arm}_e{k} [rad]"));
+                names.push(Channel::new(format!("arm{arm}_e{k}"), "rad"));
             }
-            names.push(format!("arm{arm}_e_xc [m]"));
+            names.push(Channel::new(format!("arm{arm}_e_xc"), "m"));
             for k in 1..=7 {
-                names.push(format!("arm{arm}_Q{k} [N m]"));
+                names.push(Channel::new(format!("arm{arm}_Q{k}"), "N m"));
             }
-            names.push(format!("arm{arm}_Q_xc [N]"));
-            names.push(format!("arm{arm}_xc [m]"));
-            names.push(format!("arm{arm}_xc_ref [m]"));
-            names.push(format!("arm{arm}_Fp [N]"));
-            names.push(format!("arm{arm}_dx [m]"));
+            names.push(Channel::new(format!("arm{arm}_Q_xc"), "N"));
+            names.push(Channel::new(format!("arm{arm}_xc"), "m"));
+            names.push(Channel::new(format!("arm{arm}_xc_ref"), "m"));
+            names.push(Channel::new(format!("arm{arm}_Fp"), "N"));
+            names.push(Channel::new(format!("arm{arm}_dx"), "m"));
             for a in AXES {
-                names.push(format!("arm{arm}_Fn_{a} [N]"));
+                names.push(Channel::new(format!("arm{arm}_Fn_{a}"), "N"));
             }
-            names.push(format!("arm{arm}_clamp_events [-]"));
+            names.push(Channel::new(format!("arm{arm}_clamp_events"), "-"));
         }
         let n_tips = sim.contact().tips.len();
         for k in 1..=n_tips {
-            names.push(format!("tip{k}_gap [m]"));
-            names.push(format!("tip{k}_Fn [N]"));
-            names.push(format!("tip{k}_Ft [N]"));
-            names.push(format!("tip{k}_center_distance [m]"));
+            names.push(Channel::new(format!("tip{k}_gap"), "m"));
+            names.push(Channel::new(format!("tip{k}_Fn"), "N"));
+            names.push(Channel::new(format!("tip{k}_Ft"), "N"));
+            names.push(Channel::new(format!("tip{k}_center_distance"), "m"));
         }
         let n = names.len();
         // preallocate for the whole run so recording does not allocate while it runs
         let samples = (sim.scenario().duration / sim.scenario().record_dt).ceil() as usize + 2;
         Recorder {
-            names,
+            channels: names,
             columns: (0..n).map(|_| Vec::with_capacity(samples)).collect(),
             row: Vec::with_capacity(n),
             line: String::with_capacity(24 * n),
@@ -87,14 +109,19 @@ impl Recorder {
     /// Also streams rows to a CSV file at `path` (header first).
     pub fn with_csv(mut self, path: &std::path::Path) -> std::io::Result<Self> {
         let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        writeln!(w, "{}", self.names.join(","))?;
+        let header: Vec<String> = self.channels.iter().map(Channel::heading).collect();
+        writeln!(w, "{}", header.join(","))?;
         self.csv = Some(w);
         Ok(self)
     }
 
-    /// Index of a channel by name (with or without the unit suffix).
+    /// Index of a channel by name (without the unit, or as its heading `name [unit]`).
     pub fn index(&self, name: &str) -> Option<usize> {
-        self.names.iter().position(|n| n == name || n.split(" [").next() == Some(name))
+        let heading = |c: &Channel| {
+            let unit = name.strip_prefix(c.name.as_str()).and_then(|r| r.strip_prefix(" [")?.strip_suffix(']'));
+            unit == Some(c.unit)
+        };
+        self.channels.iter().position(|c| c.name == name || heading(c))
     }
 
     /// A channel's samples.
@@ -176,11 +203,26 @@ impl Recorder {
         }
     }
 
+    /// The channel `name`'s samples, or [`Error::InvalidParameter`] naming the missing channel.
+    pub fn require(&self, name: &str) -> Result<&[f64]> {
+        self.column(name).ok_or_else(|| Error::InvalidParameter {
+            field: format!("recorder.{name}"),
+            reason: format!("the recorder has no channel '{name}'"),
+        })
+    }
+
     /// Flushes the CSV stream.
     pub fn flush(&mut self) -> std::io::Result<()> {
         match &mut self.csv {
             Some(w) => w.flush(),
             None => Ok(()),
         }
+    }
+}
+
+impl Observer for Recorder {
+    /// Appends the state of `sim` ([`Recorder::push`]).
+    fn observe(&mut self, sim: &Simulation) {
+        self.push(sim);
     }
 }

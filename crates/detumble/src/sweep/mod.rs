@@ -117,7 +117,7 @@ pub fn metric_names(s: &Summary) -> Vec<String> {
 /// depends on the scenario, e.g. one `tip_duty` per tip).
 fn template_summary(scenario: Scenario, window: [f64; 2]) -> Result<Summary> {
     let sim = crate::sim::Simulation::new(scenario)?;
-    Ok(crate::sim::metrics::summarize(&crate::sim::record::Recorder::new(&sim), window))
+    crate::sim::metrics::summarize(&crate::sim::record::Recorder::new(&sim), window)
 }
 
 fn located(source: &str, field: String, reason: String) -> Error {

@@ -162,7 +162,7 @@ pub fn run_case(sweep: &Sweep, id: u64, runs: Option<&Path>) -> CaseOutcome {
             Err(e) if is_divergence(e) => ("diverged", e.to_string()),
             Err(e) => ("error", e.to_string()),
         };
-        Ok((status.to_string(), message, sim.t(), Some(summarize(&rec, window))))
+        Ok((status.to_string(), message, sim.t(), Some(summarize(&rec, window)?)))
     }));
     let (status, message, simulated, summary) = match attempt {
         Ok(Ok(x)) => x,
