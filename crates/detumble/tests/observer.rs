@@ -34,8 +34,7 @@ impl Observer for Both<'_> {
 }
 
 fn short() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.duration = 1.0;
+    let mut sc = Scenario { duration: 1.0, ..Default::default() };
     sc.effector.schedule = [0.0, 0.5];
     sc
 }
