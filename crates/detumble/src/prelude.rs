@@ -9,6 +9,6 @@ pub use crate::sim::metrics::{summarize, Summary};
 pub use crate::sim::output::{run_to_folder, RunReport};
 pub use crate::sim::parse::parse_scenario;
 pub use crate::sim::record::Recorder;
-pub use crate::sim::{IntegratorKind, Scenario, SimError, SimState, Simulation, StopReason};
+pub use crate::sim::{IntegratorKind, Observer, Scenario, SimError, SimState, Simulation, StopReason};
 pub use crate::sweep::{Sweep, SweepSpec};
 pub use crate::target::{TargetParams, TargetShape};

@@ -8,26 +8,26 @@ use serde::Serialize;
 /// Summary of one run.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Summary {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Time of the first tip contact [s] (NaN if none).
+    /// Time of the first tip contact \[s\] (NaN if none).
     pub first_contact: f64,
     /// Angular deceleration of the target: slope of a least-squares line through the world
     /// omega_y from first contact to the end [deg/s^2] (Table 5 row 1).
     pub angular_acceleration_y: f64,
-    /// Variation range (max - min) of the target's displacement |r(t) - r(0)| [m] (row 2).
+    /// Variation range (max - min) of the target's displacement |r(t) - r(0)| \[m\] (row 2).
     pub displacement_range: f64,
-    /// Per-axis variation ranges of the target position [m].
+    /// Per-axis variation ranges of the target position \[m\].
     pub displacement_range_axes: [f64; 3],
     /// Variation range of the target's displacement relative to the servicer's base,
-    /// |(r(t) - r_b(t)) - (r(0) - r_b(0))| [m]: how far the target moves in the grasp.
+    /// |(r(t) - r_b(t)) - (r(0) - r_b(0))| \[m\]: how far the target moves in the grasp.
     pub displacement_range_relative: f64,
-    /// Mean normal-force vector on each effector's tips while that effector touches, world [N] (row 3).
+    /// Mean normal-force vector on each effector's tips while that effector touches, world \[N\] (row 3).
     pub normal_force_in_contact: [[f64; 3]; 2],
-    /// Mean total normal force of each effector over the whole contact phase [N].
+    /// Mean total normal force of each effector over the whole contact phase \[N\].
     pub normal_force_mean: [f64; 2],
     /// Mean resultant contact force and torque (about its CoM) on the target while any tip
-    /// touches, world [N], [N m] (row 4).
+    /// touches, world \[N\], [N m] (row 4).
     pub force_in_contact: [f64; 3],
     /// See `force_in_contact`.
     pub torque_in_contact: [f64; 3],
@@ -38,16 +38,16 @@ pub struct Summary {
     /// which any tip touches [N m].
     pub torque_y_mean_abs: f64,
     /// Mean magnitude |(force_x, force_y, force_z)| of the resultant contact force on the target,
-    /// world, over samples in which any tip touches [N].
+    /// world, over samples in which any tip touches \[N\].
     pub force_in_contact_norm_mean: f64,
-    /// Mean |tracking error| of arm 1's seven joints over the metric window [deg] (row 5).
+    /// Mean |tracking error| of arm 1's seven joints over the metric window \[deg\] (row 5).
     pub joint_error_mean_deg: [f64; 7],
-    /// Mean |x_c error| of each effector over the window [m].
+    /// Mean |x_c error| of each effector over the window \[m\].
     pub xc_error_mean: [f64; 2],
-    /// Peak |x_c error| of each effector over the window [m] (Fig. 18).
+    /// Peak |x_c error| of each effector over the window \[m\] (Fig. 18).
     pub xc_error_peak: [f64; 2],
     /// Variation range of the tip-to-face-centre distance over the window, averaged over the
-    /// six tips [m] (row 6).
+    /// six tips \[m\] (row 6).
     pub tip_distance_range: f64,
     /// Fraction of samples after first contact in which each effector touches [-].
     pub contact_duty: [f64; 2],
@@ -71,7 +71,7 @@ pub struct Summary {
     pub omega_y_initial: f64,
     /// Target world omega_y at the last sample [deg/s].
     pub omega_y_final: f64,
-    /// The window used for rows 5 and 6 [s].
+    /// The window used for rows 5 and 6 \[s\].
     pub window: [f64; 2],
 }
 
@@ -101,7 +101,7 @@ fn mean(x: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// Computes the summary; `window` is the metric window [s] for tracking errors and tip
+/// Computes the summary; `window` is the metric window \[s\] for tracking errors and tip
 /// distances (the paper's 400-500 s; clipped to the run). A channel missing from `r` is an
 /// [`crate::Error::InvalidParameter`] that names it.
 pub fn summarize(r: &Recorder, window: [f64; 2]) -> Result<Summary> {

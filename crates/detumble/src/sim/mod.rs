@@ -54,7 +54,7 @@ pub enum SimError {
         quantity: &'static str,
         /// Index of the first bad entry.
         index: usize,
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         t: f64,
         /// The bad value.
         value: f64,
@@ -62,7 +62,7 @@ pub enum SimError {
     /// The dynamics failed (singular mass matrix).
     #[error("dynamics failed at t = {t:.4} s: {source}")]
     Dynamics {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         t: f64,
         /// The underlying error.
         source: Error,
@@ -70,7 +70,7 @@ pub enum SimError {
     /// An external controller (see [`Simulation::set_external_controller`]) failed.
     #[error("external controller failed at t = {t:.4} s: {message}")]
     Controller {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         t: f64,
         /// Its message.
         message: String,

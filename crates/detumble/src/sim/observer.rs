@@ -4,7 +4,7 @@
 use super::Simulation;
 
 /// Called by [`Simulation::step_recording`] (and so [`Simulation::run`]) at each record point,
-/// with the state at the start of the step after its control update (time `sim.t()` [s]).
+/// with the state at the start of the step after its control update (time `sim.t()` \[s\]).
 pub trait Observer {
     /// Observes the current state of `sim` (SI units, world frame as [`Simulation`]'s accessors).
     fn observe(&mut self, sim: &Simulation);

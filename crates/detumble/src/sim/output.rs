@@ -22,9 +22,9 @@ pub struct RunReport {
     pub status: String,
     /// The divergence message, if any.
     pub error: Option<String>,
-    /// Wall-clock time of the simulation [s].
+    /// Wall-clock time of the simulation \[s\].
     pub wall_time: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub simulated_time: f64,
     /// Metrics.
     pub summary: Summary,
@@ -56,7 +56,7 @@ pub fn run_to_folder(
 /// What [`run_to_folder_with`] records besides the time series.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// Also record the poses of the report's 3-D replay at this rate [Hz] (`Recorder::replay`).
+    /// Also record the poses of the report's 3-D replay at this rate \[Hz\] (`Recorder::replay`).
     pub replay_rate: Option<f64>,
     /// The commit the running program was built from (e.g. captured by its build script),
     /// written to `manifest.json` as `git`; `unknown` when `None`.

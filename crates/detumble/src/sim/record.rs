@@ -100,7 +100,7 @@ impl Recorder {
         }
     }
 
-    /// Also records the poses of the report's 3-D replay at `rate` [Hz] (preallocated).
+    /// Also records the poses of the report's 3-D replay at `rate` \[Hz\] (preallocated).
     pub fn with_replay(mut self, sim: &Simulation, rate: f64) -> Self {
         self.replay = Some(super::replay::Replay::new(sim, rate));
         self

@@ -39,7 +39,7 @@ pub struct CaseOutcome {
     pub status: String,
     /// The divergence or error message (empty otherwise).
     pub message: String,
-    /// Wall-clock time of the case [s].
+    /// Wall-clock time of the case \[s\].
     pub wall_time: f64,
     /// Its row of `results.csv`.
     pub row: String,
