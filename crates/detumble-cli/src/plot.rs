@@ -139,17 +139,26 @@ where
 
 /// Writes `stem.png` and `stem.svg` (900 x 600 px).
 pub fn save(chart: &Chart, stem: &Path) -> Result<()> {
+    save_both(stem, |root| draw(root, chart), |root| draw(root, chart))
+}
+
+/// Draws a figure with `png` and `svg` under fresh temporary names and renames them into place
+/// as `stem.png` and `stem.svg`, so a symlink at the destination is replaced, never written
+/// through; on error nothing is left behind.
+fn save_both(
+    stem: &Path,
+    png_draw: impl FnOnce(DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>,
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
     register_font();
     let dir = stem.parent().unwrap_or(Path::new("."));
     let name = stem.file_name().and_then(|n| n.to_str()).context("figure name")?;
-    // drawn under a fresh temporary name and renamed into place, so a symlink at the
-    // destination is replaced, never written through
     let png = detumble::files::temp_path(dir, &format!("{name}.png"));
     let svg = detumble::files::temp_path(dir, &format!("{name}.svg"));
-    let drawn = draw(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), chart)
+    let drawn = png_draw(BitMapBackend::new(&png, (900, 600)).into_drawing_area())
         .with_context(|| format!("drawing {}.png", stem.display()))
         .and_then(|_| {
-            draw(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), chart)
+            svg_draw(SVGBackend::new(&svg, (900, 600)).into_drawing_area())
                 .with_context(|| format!("drawing {}.svg", stem.display()))
         });
     if let Err(e) = drawn {
@@ -272,23 +281,5 @@ where
 
 /// Writes `stem.png` and `stem.svg` of a map (900 x 600 px).
 pub fn save_map(chart: &MapChart, stem: &Path) -> Result<()> {
-    register_font();
-    let dir = stem.parent().unwrap_or(Path::new("."));
-    let name = stem.file_name().and_then(|n| n.to_str()).context("figure name")?;
-    let png = detumble::files::temp_path(dir, &format!("{name}.png"));
-    let svg = detumble::files::temp_path(dir, &format!("{name}.svg"));
-    let drawn = draw_map(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), chart)
-        .with_context(|| format!("drawing {}.png", stem.display()))
-        .and_then(|_| {
-            draw_map(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), chart)
-                .with_context(|| format!("drawing {}.svg", stem.display()))
-        });
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&png);
-        let _ = std::fs::remove_file(&svg);
-        return Err(e);
-    }
-    detumble::files::rename_into_place(&png, dir, &format!("{name}.png"))?;
-    detumble::files::rename_into_place(&svg, dir, &format!("{name}.svg"))?;
-    Ok(())
+    save_both(stem, |root| draw_map(root, chart), |root| draw_map(root, chart))
 }
