@@ -3,6 +3,7 @@
 use crate::plot::{save, save_map, Chart, MapChart, Series, Style};
 use anyhow::{Context, Result};
 use clap::Args;
+use detumble::sweep::figure::{binned_means, FigureColumn};
 use detumble::sweep::{collect, run_cases, slurm_script, RunSettings, Sweep, SweepFolder, SweepSpec};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -181,21 +182,28 @@ fn figures(folder: &SweepFolder) -> Result<()> {
         detumble::sim::parse::parse_table(&spec_text, "sweep.toml", "sweep", |s: &SweepSpec| s.validate())?;
     let table = parse_csv(&std::fs::read_to_string(folder.path().join("results.csv"))?);
     let Some((header, rows)) = table.split_first() else { return Ok(()) };
-    let col = |name: &str| -> Result<usize> {
-        header
-            .iter()
-            .position(|h| h == name)
+    let col = |name: &str| -> Result<FigureColumn> {
+        FigureColumn::resolve(header, name)
             .with_context(|| format!("figure: `{name}` is not a column of results.csv ({})", header.join(", ")))
     };
-    let num = |r: &[String], k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let plain = |name: &str| -> Result<usize> {
+        match col(name)? {
+            FigureColumn::Plain(k) => Ok(k),
+            _ => anyhow::bail!("figure: `{name}` groups lines and must be a plain column of results.csv"),
+        }
+    };
     let dir = folder.path().join("figures");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let on_grid = |path: &str| spec.axis.iter().any(|a| a.path == path);
+    let on_grid = |path: &str| {
+        spec.axis
+            .iter()
+            .any(|a| a.path == path || path.strip_prefix(a.path.as_str()).is_some_and(|r| r.starts_with('[')))
+    };
     for (i, p) in spec.plot.iter().enumerate() {
-        let (kx, km) = (col(&p.x)?, col(&p.metric)?);
+        let (cx, cm) = (col(&p.x)?, col(&p.metric)?);
         let groups: Vec<(String, Vec<&Vec<String>>)> = match &p.lines {
             Some(l) => {
-                let kl = col(l)?;
+                let kl = plain(l)?;
                 let mut g: Vec<(String, Vec<&Vec<String>>)> = Vec::new();
                 for r in rows {
                     let key = r.get(kl).cloned().unwrap_or_default();
@@ -209,23 +217,31 @@ fn figures(folder: &SweepFolder) -> Result<()> {
             None => vec![(String::new(), rows.iter().collect())],
         };
         let grid = on_grid(&p.x);
-        let style = if grid { Style::Line } else { Style::Points };
+        let bins = if grid { None } else { p.bins };
+        let style = if grid || bins.is_some() { Style::Line } else { Style::Points };
         let series = groups
             .into_iter()
             .map(|(label, rs)| {
-                let pts: Vec<(f64, f64)> = rs.iter().map(|r| (num(r, kx), num(r, km))).collect();
-                // on a grid axis, the draws at one value are averaged into one point of the line
-                let points = if grid {
-                    mean_by(pts.into_iter().map(|(x, y)| ((x, 0.0), y)))
-                } else {
-                    pts.into_iter().map(|(x, y)| ((x, 0.0), y)).collect()
+                let pts: Vec<(f64, f64)> = rs.iter().map(|r| (cx.value(r), cm.value(r))).collect();
+                // on a grid axis, the draws at one value are averaged into one point of the line;
+                // a binned dispersion draws each bin's mean
+                let mut points: Vec<(f64, f64)> = match bins {
+                    Some(b) => binned_means(&pts, b as usize),
+                    None if grid => mean_by(pts.into_iter().map(|(x, y)| ((x, 0.0), y)))
+                        .into_iter()
+                        .map(|((x, _), y)| (x, y))
+                        .collect(),
+                    None => pts,
                 };
-                let mut points: Vec<(f64, f64)> = points.into_iter().map(|((x, _), y)| (x, y)).collect();
                 points.sort_by(|a, b| a.0.total_cmp(&b.0));
                 Series { label, points, style }
             })
             .collect();
-        let draws = if grid && spec.draws > 1 { format!(" (mean of {} draws)", spec.draws) } else { String::new() };
+        let draws = match bins {
+            Some(b) => format!(" (means in {b} bins)"),
+            None if grid && spec.draws > 1 => format!(" (mean of {} draws)", spec.draws),
+            None => String::new(),
+        };
         let chart = Chart {
             title: format!("{}: {} against {}{draws}", spec.name, p.metric, p.x),
             x_label: p.x.clone(),
@@ -236,9 +252,9 @@ fn figures(folder: &SweepFolder) -> Result<()> {
         save(&chart, &dir.join(format!("plot{}_{}", i + 1, file_safe(&p.metric))))?;
     }
     for (i, m) in spec.map.iter().enumerate() {
-        let (kx, ky, km) = (col(&m.x)?, col(&m.y)?, col(&m.metric)?);
+        let (cx, cy, cm) = (col(&m.x)?, col(&m.y)?, col(&m.metric)?);
         let cells = on_grid(&m.x) && on_grid(&m.y);
-        let raw = rows.iter().map(|r| ((num(r, kx), num(r, ky)), num(r, km)));
+        let raw = rows.iter().map(|r| ((cx.value(r), cy.value(r)), cm.value(r)));
         // a grid cell shows the mean of its draws
         let points = if cells { mean_by(raw) } else { raw.collect() };
         let draws = if cells && spec.draws > 1 { format!(" (mean of {} draws)", spec.draws) } else { String::new() };

@@ -237,6 +237,26 @@ fn bad_specs_are_located_errors() {
     assert_eq!(field_of(&e), "sweep.name", "{e}");
     let e = error_of(&format!("{base}[[axis]]\npath = \"name\"\nvalues = [\"a\"]\n"));
     assert_eq!(field_of(&e), "sweep.axis[0].path", "{e}");
+    // figures that draw columns results.csv will not have, or too many bins: before any case
+    let spin = "[[dispersion]]\npath = \"target.omega_deg\"\nkind = \"unit_vector\"\nlow = 5.0\nhigh = 6.0\n";
+    let e = error_of(&format!("{base}metrics = [\"final_omega\"]\n{spin}[[plot]]\nmetric = \"contact_duty[0]\"\nx = \"target.omega_deg|norm\"\n"));
+    assert_eq!(field_of(&e), "sweep.plot[0].metric", "{e}");
+    let e = error_of(&format!("{base}{spin}[[plot]]\nmetric = \"final_omega\"\nx = \"target.mass|norm\"\n"));
+    assert_eq!(field_of(&e), "sweep.plot[0].x", "{e}");
+    let e = error_of(&format!(
+        "{base}{spin}[[plot]]\nmetric = \"final_omega\"\nx = \"target.omega_deg[0]\"\nlines = \"status:detumbled\"\n"
+    ));
+    assert_eq!(field_of(&e), "sweep.plot[0].lines", "{e}");
+    let e =
+        error_of(&format!("{base}{spin}[[plot]]\nmetric = \"final_omega\"\nx = \"target.omega_deg|norm\"\nbins = 0\n"));
+    assert_eq!(field_of(&e), "sweep.plot[0].bins", "{e}");
+    let e = error_of(&format!(
+        "{base}{spin}[[map]]\nmetric = \"final_omega\"\nx = \"target.omega_deg[0]\"\ny = \"target.omega_deg[3]\"\n"
+    ));
+    assert_eq!(field_of(&e), "sweep.map[0].y", "{e}");
+    // and the derived forms are accepted
+    let ok = format!("{base}{spin}[[plot]]\nmetric = \"status:detumbled\"\nx = \"target.omega_deg|norm\"\nbins = 4\n");
+    Sweep::parse(&ok, "ok.toml", Path::new(".")).unwrap();
 }
 
 #[test]
@@ -263,8 +283,79 @@ fn the_shipped_sweeps_are_valid() {
             let text = std::fs::read_to_string(&p).unwrap();
             let s = Sweep::parse(&text, &p.display().to_string(), &dir).unwrap_or_else(|e| panic!("{e}"));
             assert!(s.case_count() >= 6, "{}", p.display());
+            assert_rectangular(&s.cases_csv(), &p.display().to_string());
             n += 1;
         }
     }
     assert!(n >= 4, "sweeps found: {n}");
+}
+
+/// Number of cells of one CSV line (quoted cells may hold commas).
+fn cell_count(line: &str) -> usize {
+    let (mut n, mut quoted) = (1, false);
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => n += 1,
+            _ => {}
+        }
+    }
+    n
+}
+
+/// Every row of a table has as many cells as its header.
+fn assert_rectangular(csv: &str, what: &str) {
+    let mut lines = csv.lines();
+    let width = cell_count(lines.next().expect("a header"));
+    for (i, l) in lines.enumerate() {
+        assert_eq!(cell_count(l), width, "{what}: row {i} `{l}`");
+    }
+}
+
+#[test]
+fn array_axes_take_one_column_per_element() {
+    let base = "name = \"a\"\nbase = \"sim2_smc\"\nset = [\"duration=1\"]\n";
+    // equal lengths: path[0], path[1]
+    let s = Sweep::parse(
+        &format!("{base}[[axis]]\npath = \"effector.schedule\"\nvalues = [[0.0, 0.5], [0.0, 0.8]]\n"),
+        "a.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    let csv = s.cases_csv();
+    assert!(csv.starts_with("id,effector.schedule[0],effector.schedule[1]\n0,0,0.5\n"), "{csv}");
+    assert_rectangular(&csv, "cases.csv");
+    assert!(s.results_header().starts_with("id,effector.schedule[0],effector.schedule[1],status"));
+    // unequal lengths: the whole value in one cell
+    let s = Sweep::parse(
+        &format!("{base}[[axis]]\npath = \"target.omega_deg\"\nvalues = [[1.0, 20.0, -1.0], [0.0, 20.0, 0.0, 1.0]]\n"),
+        "b.toml",
+        Path::new("."),
+    );
+    // a 4-vector spin is refused by the scenario; a consistent two-length axis does not exist
+    // among the scenario's fields, so check the rule on the spec alone
+    assert!(s.is_err());
+    let axis: detumble::sweep::Axis = toml::from_str("path = \"x\"\nvalues = [[1.0, 2.0], [1.0, 2.0, 3.0]]").unwrap();
+    assert_eq!(axis.width(), None);
+    let axis: detumble::sweep::Axis = toml::from_str("path = \"x\"\nvalues = [1.0, 2.0]").unwrap();
+    assert_eq!(axis.width(), None);
+    let axis: detumble::sweep::Axis = toml::from_str("path = \"x\"\nvalues = [[1.0], [2.0]]").unwrap();
+    assert_eq!(axis.width(), Some(1));
+}
+
+#[test]
+fn common_draws_repeat_the_draws_at_every_grid_point() {
+    let common = SMALL.replace("draws = 3", "draws = 3\ncommon_draws = true");
+    let s = Sweep::parse(&common, "common.toml", Path::new(".")).unwrap();
+    let own = small();
+    for k in 0..3 {
+        // grid point 0 (mu = 0.05) and 1 (mu = 0.2): the same spin vector for draw k
+        let (a, b) = (s.case(k), s.case(3 + k));
+        assert_eq!(a.values[1], b.values[1], "draw {k}");
+        assert_ne!(a.values[0], b.values[0]);
+        // and the first grid point's draws are those of the default seeding
+        assert_eq!(a.values, own.case(k).values);
+    }
+    // without it, the second grid point draws anew
+    assert_ne!(own.case(0).values[1], own.case(3).values[1]);
 }

@@ -9,6 +9,7 @@
 
 pub mod random;
 pub mod spec;
+pub mod figure;
 pub mod run;
 
 pub use run::{collect, run_case, run_cases, slurm_script, CaseOutcome, RunSettings, SweepFolder};
@@ -160,7 +161,10 @@ impl Sweep {
         };
         let mut columns = Vec::new();
         for a in &spec.axis {
-            columns.push(a.path.clone());
+            match a.width() {
+                Some(n) => columns.extend((0..n).map(|k| format!("{}[{k}]", a.path))),
+                None => columns.push(a.path.clone()),
+            }
         }
         for d in &spec.dispersion {
             if d.width() == 1 {
@@ -204,7 +208,52 @@ impl Sweep {
                 sweep.scenario(&sweep.case(id))?;
             }
         }
+        // after the cases: a misspelled axis path is reported as such, not as a figure's column
+        sweep.check_figures()?;
         Ok(sweep)
+    }
+
+    /// The columns of `results.csv`, as its header names them.
+    pub fn result_columns(&self) -> Vec<String> {
+        let mut h = vec!["id".to_string()];
+        h.extend(self.columns.iter().cloned());
+        h.extend(["status", "simulated_time", "message"].map(String::from));
+        h.extend(self.metric_header.iter().cloned());
+        h
+    }
+
+    /// Checks that every figure draws columns `results.csv` will have (before any case runs).
+    fn check_figures(&self) -> Result<()> {
+        let header = self.result_columns();
+        let check = |field: String, name: &str, plain_only: bool| -> Result<()> {
+            let ok = match figure::FigureColumn::resolve(&header, name) {
+                Some(figure::FigureColumn::Plain(_)) => true,
+                Some(_) => !plain_only,
+                None => false,
+            };
+            if ok {
+                return Ok(());
+            }
+            let forms = if plain_only { "" } else { ", a vector's `NAME|norm` or `status:VALUE`" };
+            Err(located(
+                &self.source,
+                field,
+                format!("`{name}` is not a column of results.csv{forms}; the columns are: {}", header.join(", ")),
+            ))
+        };
+        for (i, p) in self.spec.plot.iter().enumerate() {
+            check(format!("sweep.plot[{i}].metric"), &p.metric, false)?;
+            check(format!("sweep.plot[{i}].x"), &p.x, false)?;
+            if let Some(l) = &p.lines {
+                check(format!("sweep.plot[{i}].lines"), l, true)?;
+            }
+        }
+        for (i, m) in self.spec.map.iter().enumerate() {
+            check(format!("sweep.map[{i}].metric"), &m.metric, false)?;
+            check(format!("sweep.map[{i}].x"), &m.x, false)?;
+            check(format!("sweep.map[{i}].y"), &m.y, false)?;
+        }
+        Ok(())
     }
 
     /// Number of cases.
@@ -244,7 +293,9 @@ impl Sweep {
         for (k, a) in axes.iter().enumerate() {
             values.push(a[digits[k]].clone());
         }
-        let mut rng = Rng::for_case(spec.seed, id);
+        // common random numbers: draw k is the same at every grid point
+        let stream = if spec.common_draws { id % spec.draws } else { id };
+        let mut rng = Rng::for_case(spec.seed, stream);
         for d in &spec.dispersion {
             values.push(draw(d, &mut rng));
         }
@@ -298,19 +349,21 @@ impl Sweep {
     /// The id and value cells of a case, joined.
     fn case_row_prefix(&self, case: &Case) -> String {
         let mut out = vec![case.id.to_string()];
-        for v in &case.values {
-            cells(v, &mut out);
+        for (k, v) in case.values.iter().enumerate() {
+            // an axis of arrays of unequal lengths keeps each value in one cell, as TOML
+            let whole = self.spec.axis.get(k).is_some_and(|a| a.width().is_none()) && v.is_array();
+            if whole {
+                out.push(csv_cell(&v.to_string()));
+            } else {
+                cells(v, &mut out);
+            }
         }
         out.join(",")
     }
 
     /// The header of `results.csv`.
     pub fn results_header(&self) -> String {
-        let mut h = vec!["id".to_string()];
-        h.extend(self.columns.iter().map(|c| csv_cell(c)));
-        h.extend(["status", "simulated_time", "message"].map(String::from));
-        h.extend(self.metric_header.iter().map(|c| csv_cell(c)));
-        h.join(",")
+        self.result_columns().iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(",")
     }
 
     /// Whether a flattened summary column belongs to a kept metric.

@@ -25,6 +25,12 @@ pub struct SweepSpec {
     /// Random draws per grid point (Monte Carlo); 1 for a pure grid.
     #[serde(default = "one")]
     pub draws: u64,
+    /// Common random numbers: `true` gives draw `k` the same random values at every grid
+    /// point (seeded by the seed and `k`), so that, e.g., two controllers meet the same targets
+    /// and their difference is not masked by the draws; `false` (default): every case has
+    /// draws of its own (seeded by the seed and the case id).
+    #[serde(default)]
+    pub common_draws: bool,
     /// Grid axes; the cases are their Cartesian product (the first axis varies slowest) times
     /// `draws`.
     #[serde(default)]
@@ -117,7 +123,9 @@ pub struct Dispersion {
     pub std: Option<f64>,
 }
 
-/// A line figure: `metric` against `x`, one line per value of `lines`.
+/// A line figure: `metric` against `x`, one line per value of `lines`. `metric` and `x` may
+/// also be a vector's norm (`target.omega_deg|norm`) or an outcome indicator
+/// (`status:detumbled`), see [`super::figure`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlotSpec {
@@ -128,6 +136,11 @@ pub struct PlotSpec {
     /// An axis path: one line per value (none: one line).
     #[serde(default)]
     pub lines: Option<String>,
+    /// Bin a dispersed (continuous) `x` into this many equal-width bins and draw each bin's
+    /// mean (1 to 1,000; none: every case a point). With `metric = "status:detumbled"` a bin's
+    /// mean is the share of its cases that detumbled.
+    #[serde(default)]
+    pub bins: Option<u64>,
 }
 
 /// A map figure: `metric` coloured over `x` and `y`.
@@ -144,6 +157,9 @@ pub struct MapSpec {
 
 /// Most cases one sweep may hold.
 pub const MAX_CASES: u64 = 1_000_000;
+
+/// Most bins one figure may draw.
+pub const MAX_BINS: u64 = 1_000;
 
 /// Most values one axis may hold.
 pub const MAX_AXIS_VALUES: u64 = 100_000;
@@ -175,6 +191,15 @@ impl Range {
 }
 
 impl Axis {
+    /// When every value is an array of `n` scalars: `Some(n)`, and the axis takes the columns
+    /// `path[0]` to `path[n-1]` in the tables; otherwise `None` (one column).
+    pub fn width(&self) -> Option<usize> {
+        let values = self.resolved();
+        let n = values.first()?.as_array()?.len();
+        let scalar = |v: &toml::Value| !(v.is_array() || v.is_table());
+        values.iter().all(|v| v.as_array().is_some_and(|a| a.len() == n && a.iter().all(scalar))).then_some(n)
+    }
+
     /// The axis' values as TOML values.
     pub fn resolved(&self) -> Vec<toml::Value> {
         match &self.range {
@@ -319,6 +344,13 @@ impl SweepSpec {
         let cases = points.saturating_mul(self.draws);
         if cases > MAX_CASES {
             return Err(bad("sweep.draws".into(), format!("{cases} cases; at most {MAX_CASES} in one sweep")));
+        }
+        for (i, p) in self.plot.iter().enumerate() {
+            if let Some(b) = p.bins {
+                if !(1..=MAX_BINS).contains(&b) {
+                    return Err(bad(format!("sweep.plot[{i}].bins"), format!("must be 1 to {MAX_BINS}, got {b}")));
+                }
+            }
         }
         if let Some([t0, t1]) = self.window {
             if !(t0 >= 0.0 && t1 > t0) {
