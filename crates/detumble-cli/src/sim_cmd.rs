@@ -101,7 +101,8 @@ pub fn progress_bar(name: String, lines: bool) -> impl FnMut(f64, f64) {
     }
 }
 
-/// Runs `detumble run`; returns the process exit code (0 ran, 1 stop rule not met, 2 error).
+/// Runs `detumble run`; returns the process exit code (0 ran, 1 stop rule not met or released
+/// by the supervisor, 2 error).
 pub fn run_run(args: RunArgs) -> Result<u8> {
     let spec = args.scenario.as_deref().unwrap_or("sim2_ppasmc");
     let scenario = load_scenario(spec, &args.set)?;
@@ -126,7 +127,7 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
         eprintln!("error: {e} (the files up to the failure are in {})", report.folder.display());
         return Ok(2);
     }
-    Ok(if stop_rule && report.status != "detumbled" { 1 } else { 0 })
+    Ok(if (stop_rule && report.status != "detumbled") || report.release.is_some() { 1 } else { 0 })
 }
 
 fn print_summary(s: &mut String, r: &RunReport) {
@@ -140,8 +141,16 @@ fn print_summary(s: &mut String, r: &RunReport) {
         r.wall_time,
         r.simulated_time / r.wall_time.max(1e-9)
     );
+    if let Some(rel) = &r.release {
+        let how = if rel.separated { "tips separated" } else { "a tip still touched at max_release_time" };
+        let _ = writeln!(s, "  released                 at t = {:.3} s: {} ({how})", rel.t, rel.message);
+    }
     let _ = writeln!(s, "  first contact            {:.2} s", m.first_contact);
     let _ = writeln!(s, "  omega_y slope            {:.5} deg/s^2", m.angular_acceleration_y);
+    let _ = writeln!(s, "  |omega| slope            {:.5} deg/s^2", m.angular_deceleration);
+    if m.time_to_stop.is_finite() {
+        let _ = writeln!(s, "  time to stop             {:.2} s", m.time_to_stop);
+    }
     let _ =
         writeln!(s, "  final |omega|            {:.3} deg/s (nutation {:.3} deg/s)", m.final_omega, m.final_nutation);
     let _ = writeln!(s, "  displacement range       {:.4} m", m.displacement_range);

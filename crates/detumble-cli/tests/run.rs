@@ -185,3 +185,45 @@ fn compare_puts_runs_side_by_side() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
 }
+
+#[test]
+fn a_released_run_says_why() {
+    // a normal-force threshold of 0.5 F_pr (0.2 N) held for 0.5 s: reached right after the
+    // first contact (~2.7 s with the hands closing over [0, 5] s)
+    let dir = tmp("released");
+    let out = exe()
+        .args([
+            "run",
+            "sim2_ppasmc",
+            "--set",
+            "duration=10",
+            "--set",
+            "effector.schedule=[0.0, 5.0]",
+            "--set",
+            "supervisor.normal_force_factor=0.5",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("sim2_ppasmc: released after"), "{stdout}");
+    assert!(stdout.contains("normal force on effector"), "{stdout}");
+    let run = dir.join("sim2_ppasmc");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "released");
+    let rel = &summary["release"];
+    assert_eq!(rel["reason"]["kind"], "normal_force");
+    assert!(rel["message"].as_str().unwrap().contains("above 0.5 F_pr for 0.5 s"), "{rel}");
+    assert_eq!(rel["separated"], true);
+    let (t, first, end) = (
+        rel["t"].as_f64().unwrap(),
+        summary["summary"]["first_contact"].as_f64().unwrap(),
+        summary["simulated_time"].as_f64().unwrap(),
+    );
+    // fired at least the persistence time after first contact, and the run ended after it
+    assert!(t >= first + 0.5 - 1e-9 && end > t && end < 10.0, "{t} {first} {end}");
+}

@@ -6,9 +6,9 @@ use crate::errors::{from_input, from_scenario, from_sim, raise};
 use crate::scenario::PyScenario;
 use detumble::contact::ContactMemory;
 use detumble::math::Vec3;
-use detumble::sim::metrics::summarize;
+use detumble::sim::metrics::summarize_stopping;
 use detumble::sim::record::Recorder;
-use detumble::sim::{ArmState, ExternalController, Observation, SimState, Simulation, StopReason};
+use detumble::sim::{ArmState, ExternalController, Observation, SimState, Simulation};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -153,6 +153,7 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     let sim = &mut inner.sim;
     let mut rec = Recorder::new(sim);
     let (name, duration) = (sim.scenario().name.clone(), sim.scenario().duration);
+    let (supervisor, stop_omega) = (sim.scenario().supervisor, sim.scenario().stop_omega_deg);
     // progress: True prints a line per 10 % on stderr; a callable gets (t, duration) with the GIL
     let printing = progress.is_some_and(|p| p.is_truthy().unwrap_or(false) && !p.is_callable());
     let callback: Option<Py<PyAny>> = progress.filter(|p| p.is_callable()).map(|p| p.clone().unbind());
@@ -201,15 +202,16 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
         return Err(e);
     }
     let (status, error) = match &result {
-        Ok(Some(StopReason::Duration)) | Ok(None) => ("duration", None),
-        Ok(Some(StopReason::Detumbled)) => ("detumbled", None),
+        Ok(Some(stop)) => (stop.status(), stop.message(&supervisor)),
+        Ok(None) => ("duration", None),
         Err(e) => ("diverged", Some(e.to_string())),
     };
     // (no record at all when the very first step failed: no metrics either)
     let summary_json = if rec.is_empty() {
         "{}".to_string()
     } else {
-        let summary = summarize(&rec, METRIC_WINDOW).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let summary =
+            summarize_stopping(&rec, METRIC_WINDOW, stop_omega).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         serde_json::to_string(&summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
     };
     let ts = PyDict::new(py);

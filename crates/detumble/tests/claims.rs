@@ -15,6 +15,8 @@ fn filled(x: f64) -> Summary {
         duration: x,
         first_contact: x,
         angular_acceleration_y: x,
+        angular_deceleration: x,
+        time_to_stop: x,
         displacement_range: x,
         displacement_range_axes: [x; 3],
         displacement_range_relative: x,

@@ -63,4 +63,36 @@ fn stepping_and_recording_allocate_nothing() {
         assert_eq!(n, 0, "{kind:?}/{following:?}: {n} allocations in 500 steps");
         assert!(rec.replay.as_ref().is_some_and(|r| r.len() >= 2), "replay frames were recorded");
     }
+    // the supervisor's trigger and release phase: a 0.5 F_pr threshold held for 0.5 s fires
+    // within 2 s of first contact; measured from first contact through the trigger into the
+    // release (both effectors, the full-pose and the joint-space back-off)
+    for (following, deformable) in
+        [(Following::Orientation, true), (Following::Full, true), (Following::Orientation, false)]
+    {
+        let mut sc = Scenario::default();
+        sc.control.following = following;
+        sc.effector.deformable = deformable;
+        sc.duration = 20.0;
+        sc.effector.schedule = [0.0, 2.0];
+        sc.supervisor.normal_force_factor = 0.5;
+        let mut sim = Simulation::new(sc).unwrap();
+        let mut rec = Recorder::new(&sim);
+        while !sim.records().iter().any(|r| r.gap < 0.0) {
+            sim.step().unwrap();
+        }
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for k in 0..3000 {
+            if k % 10 == 0 {
+                sim.step_recording(Some(&mut rec)).unwrap();
+            } else {
+                sim.step().unwrap();
+            }
+        }
+        let n = ALLOCS.load(Ordering::SeqCst) - before;
+        assert!(
+            !matches!(sim.supervisor().phase(), detumble::sim::supervisor::Phase::Watching),
+            "{following:?}/{deformable}: the supervisor did not fire"
+        );
+        assert_eq!(n, 0, "{following:?}/{deformable}: {n} allocations through the trigger and release");
+    }
 }

@@ -268,3 +268,33 @@ fn the_shipped_sweeps_are_valid() {
     }
     assert!(n >= 4, "sweeps found: {n}");
 }
+
+#[test]
+fn a_release_is_a_row_with_its_reason() {
+    // 0.5 F_pr for 0.5 s is reached right after contact (~2.7 s with the hands closing over
+    // [0, 5] s); 1e9 F_pr never is
+    let spec = r#"
+name = "releasing"
+base = "sim2_ppasmc"
+set = ["duration=8", "effector.schedule=[0.0, 5.0]", "record_dt=0.05"]
+[[axis]]
+path = "supervisor.normal_force_factor"
+values = [0.5, 1e9]
+"#;
+    let s = Sweep::parse(spec, "releasing.toml", Path::new(".")).unwrap();
+    let d = tmp("releasing");
+    let f = SweepFolder::create(&d, &s, false).unwrap();
+    let out = run_cases(&s, &f, &[0, 1], &RunSettings { jobs: 2, keep_runs: false }, |_| {}).unwrap();
+    assert_eq!(out[0].status, "released");
+    assert!(out[0].message.starts_with("released at t = "), "{}", out[0].message);
+    assert!(out[0].message.contains("normal force on effector") && out[0].message.contains("0.5 F_pr"));
+    assert_eq!(out[1].status, "duration");
+    assert!(out[1].message.is_empty());
+    // the same row when the run keeps its folder (the other code path)
+    let kept = run_case(&s, 0, Some(&d));
+    assert_eq!((kept.status.as_str(), kept.message.as_str()), ("released", out[0].message.as_str()));
+    assert_eq!(kept.row, out[0].row);
+    collect(&f).unwrap();
+    let table = std::fs::read_to_string(f.path().join("results.csv")).unwrap();
+    assert!(table.lines().nth(1).unwrap().contains(",released,"), "{table}");
+}

@@ -477,10 +477,12 @@ fn run_subtitle(r: &RunReport) -> String {
     let status = match r.status.as_str() {
         "duration" => "ran its full duration",
         "detumbled" => "detumbled (stop rule met)",
+        "released" => "released by the supervisor",
         s => s,
     };
     format!("{}: {status}, {:.1} s simulated in {:.1} s wall.", r.name, r.simulated_time, r.wall_time)
         + &r.error.as_ref().map(|e| format!(" Error: {e}")).unwrap_or_default()
+        + &r.release.as_ref().map(|e| format!(" Released at t = {:.3} s: {}.", e.t, e.message)).unwrap_or_default()
 }
 
 /// The page of one run: its replay, summary metrics and figures; `None` when the recorder

@@ -204,7 +204,11 @@ impl Forward<'_> {
             // references: joints 1-4 held (or, undeformable, moving the palm along the hand
             // axis by the approach L(x_sched(t)) - L(xc_initial) plus the impedance adjustment),
             // wrist following, drive
-            let axial = if plan.deformable {
+            let release = self.ctl.release;
+            let axial = if let Some(r) = &release {
+                // releasing: the offset at the trigger, backing off (see `supervisor.rs`)
+                r.axial(a, t)
+            } else if plan.deformable {
                 (0.0, 0.0, 0.0)
             } else {
                 let (l0, l1, l2) = eff.axial_reach_jet(setup.xc_schedule.eval(t));
@@ -219,13 +223,16 @@ impl Forward<'_> {
             let (n, nd, ndd) = (p.normal, p.normal_rate, p.normal_acc);
             if arm.wrist.mode == Following::Full {
                 let g = arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
+                // releasing: the palm goal backs off along the outward face normal (the
+                // normal's rate neglected); `b` runs from 0 to -distance
+                let b = release.map_or((0.0, 0.0, 0.0), |r| r.backoff(t));
                 let goal = PoseJet {
                     rotation: g.rotation,
                     omega: g.omega,
                     alpha: g.alpha,
-                    position: g.position,
-                    velocity: g.velocity,
-                    acceleration: g.acceleration,
+                    position: g.position - n * b.0,
+                    velocity: g.velocity - n * b.1,
+                    acceleration: g.acceleration - n * b.2,
                 };
                 let refs = pose_references(&setup.robot.model, idx, q, &mut arm.full_ref, &goal, &mut w.pose);
                 arm.reference[..7].copy_from_slice(&refs);
@@ -236,7 +243,9 @@ impl Forward<'_> {
                 let wr = arm.wrist.eval(&n, &nd, &ndd);
                 arm.reference[4..7].copy_from_slice(&wr);
             }
-            arm.reference[7] = if plan.deformable {
+            arm.reference[7] = if let Some(r) = &release {
+                r.drive(a, t)
+            } else if plan.deformable {
                 drive_reference(eff, setup.xc_schedule.eval(t), adj).0
             } else {
                 (plan.xc_desired, 0.0, 0.0)

@@ -13,8 +13,17 @@ pub struct Summary {
     /// Time of the first tip contact \[s\] (NaN if none).
     pub first_contact: f64,
     /// Angular deceleration of the target: slope of a least-squares line through the world
-    /// omega_y from first contact to the end [deg/s^2] (Table 5 row 1).
+    /// omega_y from first contact to the end [deg/s^2] (Table 5 row 1); with a stop threshold
+    /// (`stop_omega_deg`), only over the samples after first contact whose |omega| is above it
+    /// (the braking, not the rest after the target stopped).
     pub angular_acceleration_y: f64,
+    /// Spin-axis-agnostic deceleration: slope of a least-squares line through the target's
+    /// |omega| over the same samples as `angular_acceleration_y` [deg/s^2] (negative while
+    /// braking; NaN with fewer than two samples).
+    pub angular_deceleration: f64,
+    /// First recorded time at which the target's |omega| is below the stop threshold
+    /// (`stop_omega_deg`) \[s\] (NaN if it never is, or without a threshold).
+    pub time_to_stop: f64,
     /// Variation range (max - min) of the target's displacement |r(t) - r(0)| \[m\] (row 2).
     pub displacement_range: f64,
     /// Per-axis variation ranges of the target position \[m\].
@@ -101,10 +110,29 @@ fn mean(x: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// Computes the summary; `window` is the metric window \[s\] for tracking errors and tip
-/// distances (the paper's 400-500 s; clipped to the run). A channel missing from `r` is an
-/// [`crate::Error::InvalidParameter`] that names it.
+/// Computes the summary without a stop threshold ([`summarize_stopping`] with `None`).
 pub fn summarize(r: &Recorder, window: [f64; 2]) -> Result<Summary> {
+    summarize_stopping(r, window, None)
+}
+
+/// Least-squares slope of `y` against `t` over the samples `idx` (NaN with fewer than two).
+fn slope(t: &[f64], y: impl Fn(usize) -> f64, idx: &[usize]) -> f64 {
+    if idx.len() < 2 {
+        return f64::NAN;
+    }
+    let tm = mean(idx.iter().map(|&i| t[i]));
+    let ym = mean(idx.iter().map(|&i| y(i)));
+    let num: f64 = idx.iter().map(|&i| (t[i] - tm) * (y(i) - ym)).sum();
+    let den: f64 = idx.iter().map(|&i| (t[i] - tm).powi(2)).sum();
+    num / den
+}
+
+/// Computes the summary; `window` is the metric window \[s\] for tracking errors and tip
+/// distances (the paper's 400-500 s; clipped to the run); `stop_omega_deg` the run's stop
+/// threshold [deg/s], when it has one (the deceleration fits then cover only the samples above
+/// it, and `time_to_stop` is set). A channel missing from `r` is an
+/// [`crate::Error::InvalidParameter`] that names it.
+pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option<f64>) -> Result<Summary> {
     let t = col(r, "t")?;
     let n = t.len();
     let tend = t.last().copied().unwrap_or(0.0);
@@ -120,20 +148,17 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Result<Summary> {
         Some(f) => (f..n).collect(),
         None => Vec::new(),
     };
-    // row 1: slope of omega_y after first contact
+    // row 1: slope of omega_y after first contact (above the stop threshold, when set)
     let wy = col(r, "omega_y")?;
-    let slope = {
-        let m = after.len() as f64;
-        if m < 2.0 {
-            f64::NAN
-        } else {
-            let tm = mean(after.iter().map(|&i| t[i]));
-            let ym = mean(after.iter().map(|&i| wy[i]));
-            let num: f64 = after.iter().map(|&i| (t[i] - tm) * (wy[i] - ym)).sum();
-            let den: f64 = after.iter().map(|&i| (t[i] - tm).powi(2)).sum();
-            num / den
-        }
+    let w: Vec<&[f64]> = ["omega_x", "omega_y", "omega_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
+    let w_norm = |i: usize| (w[0][i] * w[0][i] + w[1][i] * w[1][i] + w[2][i] * w[2][i]).sqrt();
+    let braking: Vec<usize> = match stop_omega_deg {
+        Some(s) => after.iter().copied().filter(|&i| w_norm(i) >= s).collect(),
+        None => after.clone(),
     };
+    let angular_acceleration_y = slope(t, |i| wy[i], &braking);
+    let angular_deceleration = slope(t, w_norm, &braking);
+    let time_to_stop = stop_omega_deg.and_then(|s| (0..n).find(|&i| w_norm(i) < s)).map(|i| t[i]).unwrap_or(f64::NAN);
     // row 2: displacement range
     let pos: Vec<&[f64]> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let disp: Vec<f64> = (0..n)
@@ -240,7 +265,9 @@ pub fn summarize(r: &Recorder, window: [f64; 2]) -> Result<Summary> {
     Ok(Summary {
         duration: tend,
         first_contact,
-        angular_acceleration_y: slope,
+        angular_acceleration_y,
+        angular_deceleration,
+        time_to_stop,
         displacement_range,
         displacement_range_axes,
         displacement_range_relative,

@@ -24,11 +24,13 @@ mod integrator;
 pub mod state;
 mod access;
 mod arm_dynamics;
+pub mod supervisor;
 
 pub use external::{ExternalController, Observation};
 pub use observer::Observer;
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
+pub use supervisor::{SupervisorParams, Trigger};
 
 use crate::contact::{ContactMemory, ContactModel, ContactRecord, Tip};
 use crate::control::base_hold::BaseHold;
@@ -78,13 +80,22 @@ pub enum SimError {
 }
 
 /// Why a run ended normally.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The scenario's duration elapsed.
     Duration,
     /// The target's |omega| fell below the stop threshold.
     Detumbled,
+    /// The supervisor released the target (`supervisor.rs`).
+    Released {
+        /// Why.
+        reason: Trigger,
+        /// When the trigger fired \[s\].
+        t: f64,
+        /// Whether the tips separated before `supervisor.max_release_time` ran out.
+        separated: bool,
+    },
 }
 
 /// What a run fixes at set-up: the scenario, the models and the schedules.
@@ -158,6 +169,8 @@ pub(crate) struct Control {
     pub(crate) observation: Observation,
     /// the dynamics handed to controllers that ask for them (none for SMC and PPASMC)
     pub(crate) dynamics: Option<arm_dynamics::DynamicsProbe>,
+    /// the supervisor's release motion, once it has fired
+    pub(crate) release: Option<supervisor::ReleasePlan>,
 }
 
 /// A running simulation: immutable models, caller-visible state, preallocated workspaces.
@@ -171,6 +184,7 @@ pub struct Simulation {
     work: Work,
     ctl: Control,
     integrator: Integrator,
+    supervisor: supervisor::Supervisor,
 }
 
 pub(crate) fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -233,6 +247,12 @@ impl Simulation {
             Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
         let integrator = Integrator::new(scenario.integrator, nq, nv, &arms);
         let contacts = || Contacts { records: vec![ContactRecord::default(); n_tips], wrench: Force::ZERO };
+        let supervisor = supervisor::Supervisor::new(
+            scenario.supervisor,
+            scenario.impedance.force_ref,
+            scenario.impedance.limits,
+            [robot.effector.xc_min, robot.effector.xc_max],
+        );
         Ok(Simulation {
             plant: Plant {
                 t: 0.0,
@@ -255,8 +275,9 @@ impl Simulation {
                 f_robot: vec![Force::ZERO; model.nb()],
                 rdata,
             },
-            ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics },
+            ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics, release: None },
             integrator,
+            supervisor,
             setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
         })
     }
@@ -295,6 +316,7 @@ impl Simulation {
         self.setup.contact.advance_memory(&self.contacts.records, &mut p.memory, dt);
         p.steps += 1;
         p.t = p.steps as f64 * dt;
+        self.supervise();
         Ok(())
     }
 
@@ -329,6 +351,14 @@ impl Simulation {
                 if !progress(self.plant.t) {
                     return Ok(None);
                 }
+                // the supervisor acts at every step; a finished release stops at a record
+                match self.supervisor.phase() {
+                    supervisor::Phase::Released { trigger, t, separated } => {
+                        return Ok(Some(StopReason::Released { reason: trigger, t, separated }));
+                    }
+                    supervisor::Phase::Releasing { .. } => continue,
+                    supervisor::Phase::Watching => {}
+                }
                 if let Some(w) = self.setup.scenario.stop_omega_deg {
                     if self.target_omega_world().norm().to_degrees() < w {
                         return Ok(Some(StopReason::Detumbled));
@@ -338,7 +368,13 @@ impl Simulation {
                 self.step()?;
             }
         }
-        Ok(Some(StopReason::Duration))
+        // the duration ran out during a release: a release all the same
+        Ok(Some(match self.supervisor.phase() {
+            supervisor::Phase::Releasing { trigger, t } => {
+                StopReason::Released { reason: trigger, t, separated: false }
+            }
+            _ => StopReason::Duration,
+        }))
     }
 }
 

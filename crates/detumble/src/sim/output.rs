@@ -3,9 +3,9 @@
 //! library version, the commit the program was built from as its caller tells it:
 //! [`RunOptions::commit`]), written into `NAME.partial/` and renamed to `NAME/` at the end.
 
-use super::metrics::{summarize, Summary};
+use super::metrics::{summarize_stopping, Summary};
 use super::record::Recorder;
-use super::{Scenario, SimError, Simulation, StopReason};
+use super::{Scenario, SimError, Simulation, StopReason, SupervisorParams, Trigger};
 use crate::error::Result;
 use crate::files::{write_file, OutDir};
 use serde::Serialize;
@@ -18,10 +18,13 @@ pub use super::parse::parse_scenario;
 pub struct RunReport {
     /// Scenario name.
     pub name: String,
-    /// `duration`, `detumbled` or `diverged`.
+    /// `duration`, `detumbled`, `released` or `diverged`.
     pub status: String,
     /// The divergence message, if any.
     pub error: Option<String>,
+    /// The supervisor's release (status `released` only; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release: Option<Release>,
     /// Wall-clock time of the simulation \[s\].
     pub wall_time: f64,
     /// Simulated time \[s\].
@@ -30,6 +33,34 @@ pub struct RunReport {
     pub summary: Summary,
     /// Folder the files were written to.
     pub folder: PathBuf,
+}
+
+/// A supervisor's release, as `summary.json` tells it.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Release {
+    /// The trigger (`kind` and its effector or arm).
+    pub reason: Trigger,
+    /// The trigger's description with its thresholds, e.g. `normal force on effector 1 above
+    /// 10 F_pr for 0.5 s`.
+    pub message: String,
+    /// When the trigger fired \[s\].
+    pub t: f64,
+    /// Whether the tips separated (no tip touching for `supervisor.settle_time`) before
+    /// `supervisor.max_release_time` ran out.
+    pub separated: bool,
+}
+
+impl Release {
+    /// The release of a run that stopped with `stop` under supervisor settings `p` (`None` for
+    /// any other stop).
+    pub fn of(stop: &StopReason, p: &SupervisorParams) -> Option<Release> {
+        match *stop {
+            StopReason::Released { reason, t, separated } => {
+                Some(Release { reason, message: reason.message(p), t, separated })
+            }
+            _ => None,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -78,6 +109,7 @@ pub fn run_to_folder_with(
     out.check_run_destination(&name)?;
     let scenario_toml = toml::to_string(&scenario).unwrap_or_default();
     let duration = scenario.duration;
+    let (supervisor, stop_omega) = (scenario.supervisor, scenario.stop_omega_deg);
     let mut sim = Simulation::new(scenario)?;
     let folder = out.start_run(&name)?;
     let partial = folder.path().to_path_buf();
@@ -91,15 +123,16 @@ pub fn run_to_folder_with(
     let wall = t0.elapsed().as_secs_f64();
     rec.flush().map_err(|e| io(e, &csv_path))?;
     let (status, error) = match &result {
-        Ok(StopReason::Duration) => ("duration", None),
-        Ok(StopReason::Detumbled) => ("detumbled", None),
+        Ok(stop) => (stop.status(), None),
         Err(e) => ("diverged", Some(e.to_string())),
     };
-    let summary = summarize(&rec, window)?;
+    let release = result.as_ref().ok().and_then(|s| Release::of(s, &supervisor));
+    let summary = summarize_stopping(&rec, window, stop_omega)?;
     let mut report = RunReport {
         name: name.clone(),
         status: status.into(),
         error,
+        release,
         wall_time: wall,
         simulated_time: sim.t(),
         summary,

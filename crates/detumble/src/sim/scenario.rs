@@ -1,6 +1,7 @@
 //! Scenario files: everything a run needs, as serde/TOML data with documented defaults.
 //! Unknown keys are rejected; [`Scenario::validate`] names the field at fault.
 
+pub use super::supervisor::SupervisorParams;
 use crate::contact::ContactParams;
 use crate::control::config::{old_spelling, OLD_SPELLINGS};
 use crate::control::impedance::ImpedanceParams;
@@ -271,6 +272,9 @@ pub struct Scenario {
     pub effector: EffectorPlan,
     /// Impedance loop.
     pub impedance: ImpedanceParams,
+    /// The grip supervisor (`[supervisor]`: triggers, persistence times, release motion; on by
+    /// default with thresholds the paper's runs never reach).
+    pub supervisor: SupervisorParams,
 }
 
 impl Default for Scenario {
@@ -290,6 +294,7 @@ impl Default for Scenario {
             control: ControlParams::default(),
             effector: EffectorPlan::default(),
             impedance: ImpedanceParams::default(),
+            supervisor: SupervisorParams::default(),
         }
     }
 }
@@ -368,6 +373,7 @@ impl Scenario {
         }
         self.contact.validate()?;
         self.impedance.validate("impedance")?;
+        self.supervisor.validate("supervisor")?;
         self.control.law.validate("control.law")?;
         crate::files::check_run_name("name", &self.name)?;
         if self.description.chars().count() > 1000 {

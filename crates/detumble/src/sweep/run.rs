@@ -13,7 +13,7 @@
 use super::{case_name, Sweep};
 use crate::error::{Error, Result};
 use crate::files::{io_error, is_detumble_folder, write_file, OutDir, MARKER};
-use crate::sim::metrics::summarize;
+use crate::sim::metrics::summarize_stopping;
 use crate::sim::output::{is_divergence, run_to_folder_with, RunOptions};
 use crate::sim::record::Recorder;
 use crate::sim::{Simulation, StopReason};
@@ -149,20 +149,23 @@ pub fn run_case(sweep: &Sweep, id: u64, runs: Option<&Path>) -> CaseOutcome {
     let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<(String, String, f64, _)> {
         let scenario = sweep.scenario(&case)?;
         let window = sweep.window();
+        let (supervisor, stop_omega) = (scenario.supervisor, scenario.stop_omega_deg);
         if let Some(dir) = runs {
             let (rep, _) = run_to_folder_with(scenario, dir, window, &RunOptions::default(), |_, _| {})?;
-            return Ok((rep.status, rep.error.unwrap_or_default(), rep.simulated_time, Some(rep.summary)));
+            let released =
+                rep.release.map(|r| StopReason::Released { reason: r.reason, t: r.t, separated: r.separated });
+            let message = rep.error.or(released.and_then(|s| s.message(&supervisor)));
+            return Ok((rep.status, message.unwrap_or_default(), rep.simulated_time, Some(rep.summary)));
         }
         let mut sim = Simulation::new(scenario)?;
         let mut rec = Recorder::new(&sim);
         let result = sim.run(&mut rec, |_| {});
         let (status, message) = match &result {
-            Ok(StopReason::Duration) => ("duration", String::new()),
-            Ok(StopReason::Detumbled) => ("detumbled", String::new()),
+            Ok(stop) => (stop.status(), stop.message(&supervisor).unwrap_or_default()),
             Err(e) if is_divergence(e) => ("diverged", e.to_string()),
             Err(e) => ("error", e.to_string()),
         };
-        Ok((status.to_string(), message, sim.t(), Some(summarize(&rec, window)?)))
+        Ok((status.to_string(), message, sim.t(), Some(summarize_stopping(&rec, window, stop_omega)?)))
     }));
     let (status, message, simulated, summary) = match attempt {
         Ok(Ok(x)) => x,
