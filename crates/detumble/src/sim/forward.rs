@@ -225,15 +225,15 @@ impl Forward<'_> {
                 let g = arm.wrist.pose_goal(&n, &nd, &ndd, &p.point, &p.velocity, &p.acceleration, &arm.p_h0, &arm.c0);
                 // releasing: the palm goal backs off along the outward face normal (the
                 // normal's rate neglected); `b` runs from 0 to -distance
-                let b = release.map_or((0.0, 0.0, 0.0), |r| r.backoff(t));
-                let goal = PoseJet {
-                    rotation: g.rotation,
-                    omega: g.omega,
-                    alpha: g.alpha,
-                    position: g.position - n * b.0,
-                    velocity: g.velocity - n * b.1,
-                    acceleration: g.acceleration - n * b.2,
+                let (position, velocity, acceleration) = match &release {
+                    Some(r) => {
+                        let b = r.backoff(t);
+                        (g.position - n * b.0, g.velocity - n * b.1, g.acceleration - n * b.2)
+                    }
+                    None => (g.position, g.velocity, g.acceleration),
                 };
+                let goal =
+                    PoseJet { rotation: g.rotation, omega: g.omega, alpha: g.alpha, position, velocity, acceleration };
                 let refs = pose_references(&setup.robot.model, idx, q, &mut arm.full_ref, &goal, &mut w.pose);
                 arm.reference[..7].copy_from_slice(&refs);
             } else {
