@@ -13,7 +13,7 @@ use detumble::paper::envelope::analyze;
 use detumble::paper::studies::{self, Outcome};
 use detumble::paper::table3::{table3, TABLE3_Q0_DEG};
 use detumble::robot::{EffectorGeometry, RobotParams};
-use detumble::sim::output::{RunOptions, RunReport};
+use detumble::sim::output::{RunOptions, RunReport, TimeseriesFormat};
 use detumble::sim::Scenario;
 use detumble::target::TargetParams;
 use std::fmt::Write as _;
@@ -331,7 +331,15 @@ pub struct PaperArgs {
     no_plots: bool,
     /// Do not write report.html (the 3-D replay of the four runs, Table 5, claims, figures).
     #[arg(long)]
-    no_report: bool,
+    no_report: bool,    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
+    /// tenth of the CSV), `csv` (`timeseries.csv`, streamed, full precision) or `both`
+    /// (docs/outputs.md).
+    #[arg(long, value_name = "npz|csv|both", default_value = "npz")]
+    timeseries: TimeseriesFormat,
+    /// Sample period of timeseries.npz [s], a whole number of record_dt (default 0.04 s, 25 Hz;
+    /// `--npz-dt 0.01` keeps every record of the default record_dt).
+    #[arg(long, value_name = "SECONDS")]
+    npz_dt: Option<f64>,
 }
 
 /// Progress of the paper's runs on stderr, a line per 10 % of each (they run in parallel).
@@ -361,6 +369,8 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
     let options = RunOptions {
         replay_rate: (!args.no_report).then_some(detumble::report::REPLAY_RATE),
         commit: Some(crate::COMMIT.into()),
+        timeseries: args.timeseries,
+        npz_dt: args.npz_dt,
     };
     let results = studies::run_all(&scenarios, &args.out, &options, &PaperProgress);
     let mut reports = Vec::new();

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use detumble::paper::METRIC_WINDOW;
 use detumble::sim::builtin::{find, BUILTIN};
-use detumble::sim::output::{parse_scenario, run_to_folder_with, RunOptions, RunReport};
+use detumble::sim::output::{parse_scenario, run_to_folder_with, RunOptions, RunReport, TimeseriesFormat};
 use detumble::sim::Scenario;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -31,7 +31,15 @@ pub struct RunArgs {
     /// Also write OUT/NAME/report.html: a 3-D replay, the figures and the metrics in one
     /// self-contained page (docs/report.md).
     #[arg(long)]
-    report: bool,
+    report: bool,    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
+    /// tenth of the CSV), `csv` (`timeseries.csv`, streamed, full precision) or `both`
+    /// (docs/outputs.md).
+    #[arg(long, value_name = "npz|csv|both", default_value = "npz")]
+    timeseries: TimeseriesFormat,
+    /// Sample period of timeseries.npz [s], a whole number of record_dt (default 0.04 s, 25 Hz;
+    /// `--npz-dt 0.01` keeps every record of the default record_dt).
+    #[arg(long, value_name = "SECONDS")]
+    npz_dt: Option<f64>,
 }
 
 /// Loads a scenario by built-in name or file path, with overrides. Errors name the source,
@@ -110,6 +118,8 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
     let options = RunOptions {
         replay_rate: args.report.then_some(detumble::report::REPLAY_RATE),
         commit: Some(crate::COMMIT.into()),
+        timeseries: args.timeseries,
+        npz_dt: args.npz_dt,
     };
     let (report, rec) = run_to_folder_with(scenario, &args.out, METRIC_WINDOW, &options, progress_bar(name, false))?;
     if !args.no_plots {

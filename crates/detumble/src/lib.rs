@@ -43,6 +43,7 @@
 
 pub mod error;
 pub mod files;
+pub mod npz;
 pub mod math;
 pub mod model;
 pub mod configuration;

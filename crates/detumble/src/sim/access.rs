@@ -93,6 +93,27 @@ impl Simulation {
         quat_to_matrix(&p.qt[3..7]) * Vec3::new(p.vt[0], p.vt[1], p.vt[2])
     }
 
+    /// Base (servicer) velocity, world axes: angular velocity [rad/s] and the linear velocity
+    /// of the base frame's origin (the point `q[..3]`) \[m/s\].
+    pub fn base_velocity_world(&self) -> (Vec3, Vec3) {
+        let p = &self.plant;
+        let r = quat_to_matrix(&p.q[3..7]);
+        (r * Vec3::new(p.v[0], p.v[1], p.v[2]), r * Vec3::new(p.v[3], p.v[4], p.v[5]))
+    }
+
+    /// The base hold's wrench on the base at the current state, world axes: force \[N\] and
+    /// torque about the base frame's origin (the point `q[..3]`) \[N m\]; zero when the base
+    /// floats. It is the only external wrench on robot + target, so the system's momentum
+    /// obeys `dP/dt = F`, `dL_o/dt = p_base x F + tau` (angular momentum about the world origin).
+    pub fn base_hold_wrench_world(&self) -> (Vec3, Vec3) {
+        let Some(h) = &self.setup.base_hold else { return (Vec3::zeros(), Vec3::zeros()) };
+        let p = &self.plant;
+        let mut tau = [0.0; 6];
+        h.wrench(&p.q[..7], &p.v[..6], &p.qt, &p.vt, &mut tau);
+        let r = quat_to_matrix(&p.q[3..7]);
+        (r * Vec3::new(tau[3], tau[4], tau[5]), r * Vec3::new(tau[0], tau[1], tau[2]))
+    }
+
     /// Robot kinematics data of the last evaluation.
     pub fn robot_data(&self) -> &Data {
         &self.work.rdata

@@ -14,6 +14,7 @@ mod placement;
 mod arm;
 mod forward;
 pub mod observer;
+pub mod audit;
 pub mod record;
 pub mod metrics;
 pub mod builtin;

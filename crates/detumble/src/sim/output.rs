@@ -1,7 +1,9 @@
-//! Running a scenario into an output folder: the time series as CSV (streamed, so an
-//! interrupted run leaves a valid file), a JSON summary, a manifest (resolved scenario,
-//! library version, the commit the program was built from as its caller tells it:
-//! [`RunOptions::commit`]), written into `NAME.partial/` and renamed to `NAME/` at the end.
+//! Running a scenario into an output folder: the time series as `timeseries.npz` (written at
+//! the end, a diverged run's too) and/or `timeseries.csv` (streamed, so an interrupted run
+//! leaves a valid file) as [`RunOptions::timeseries`] asks, a JSON summary, a manifest
+//! (resolved scenario, library version, the commit the program was built from as its caller
+//! tells it: [`RunOptions::commit`], the channels with their units and stored types), written
+//! into `NAME.partial/` and renamed to `NAME/` at the end.
 
 use super::metrics::{summarize, Summary};
 use super::record::Recorder;
@@ -39,7 +41,58 @@ struct Manifest<'a> {
     detumble_version: &'a str,
     git: &'a str,
     scenario_toml: String,
-    files: [&'a str; 3],
+    files: Vec<&'a str>,
+    /// Sample period of `timeseries.npz` [s] (when written).
+    npz_dt: Option<f64>,
+    channels: Vec<ManifestChannel<'a>>,
+}
+
+/// One channel of the time series as the manifest lists it.
+#[derive(Serialize)]
+struct ManifestChannel<'a> {
+    name: &'a str,
+    unit: &'a str,
+    /// The type `timeseries.npz` stores it as (`float64` or `float32`).
+    npz_dtype: &'a str,
+}
+
+/// Which time-series files a run writes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimeseriesFormat {
+    /// `timeseries.npz` (default): one `.npy` per channel, float32 except time and the
+    /// system's momentum (float64), deflated; written at the end of the run (also when it diverges).
+    #[default]
+    Npz,
+    /// `timeseries.csv`: every channel in full precision, one header row `name [unit]`,
+    /// streamed as the run goes (about ten times the size of the npz).
+    Csv,
+    /// Both files.
+    Both,
+}
+
+impl TimeseriesFormat {
+    /// Whether `timeseries.npz` is written.
+    pub fn npz(self) -> bool {
+        matches!(self, TimeseriesFormat::Npz | TimeseriesFormat::Both)
+    }
+
+    /// Whether `timeseries.csv` is written.
+    pub fn csv(self) -> bool {
+        matches!(self, TimeseriesFormat::Csv | TimeseriesFormat::Both)
+    }
+}
+
+impl std::str::FromStr for TimeseriesFormat {
+    type Err = String;
+    /// `npz`, `csv` or `both`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "npz" => Ok(TimeseriesFormat::Npz),
+            "csv" => Ok(TimeseriesFormat::Csv),
+            "both" => Ok(TimeseriesFormat::Both),
+            _ => Err(format!("timeseries: must be npz, csv or both, not '{s}'")),
+        }
+    }
 }
 
 /// Runs `scenario`, writing into `out/NAME/` (via `out/NAME.partial/`); `progress(t, duration)`
@@ -61,7 +114,16 @@ pub struct RunOptions {
     /// The commit the running program was built from (e.g. captured by its build script),
     /// written to `manifest.json` as `git`; `unknown` when `None`.
     pub commit: Option<String>,
+    /// Which time-series files to write (default `timeseries.npz` only).
+    pub timeseries: TimeseriesFormat,
+    /// Sample period of `timeseries.npz` \[s\], rounded to a whole number (at least 1) of the
+    /// scenario's `record_dt`; `None`: [`DEFAULT_NPZ_DT`]. The CSV and the in-memory recorder
+    /// (figures, metrics) always have every `record_dt`.
+    pub npz_dt: Option<f64>,
 }
+
+/// Default sample period of `timeseries.npz` \[s\] (25 Hz: a 900 s run in about 10 MB).
+pub const DEFAULT_NPZ_DT: f64 = 0.04;
 
 /// [`run_to_folder`] with options.
 pub fn run_to_folder_with(
@@ -73,16 +135,26 @@ pub fn run_to_folder_with(
 ) -> Result<(RunReport, Recorder)> {
     let io = |e: std::io::Error, what: &Path| crate::files::io_error(what, e);
     let name = scenario.name.clone();
+    let npz_dt = options.npz_dt.unwrap_or(DEFAULT_NPZ_DT);
+    if !(npz_dt.is_finite() && npz_dt > 0.0) {
+        return Err(crate::Error::InvalidParameter { field: "npz_dt".into(), reason: format!("must be > 0, not {npz_dt}") });
+    }
+    let npz_every = ((npz_dt / scenario.record_dt).round() as usize).max(1);
     let out = OutDir::create(out)?;
     // refuse a destination that is not detumble's before any work is done
     out.check_run_destination(&name)?;
     let scenario_toml = toml::to_string(&scenario).unwrap_or_default();
     let duration = scenario.duration;
+    let record_dt = scenario.record_dt;
     let mut sim = Simulation::new(scenario)?;
     let folder = out.start_run(&name)?;
     let partial = folder.path().to_path_buf();
     let csv_path = partial.join("timeseries.csv");
-    let mut rec = Recorder::new(&sim).with_csv(&csv_path).map_err(|e| io(e, &csv_path))?;
+    let format = options.timeseries;
+    let mut rec = Recorder::new(&sim);
+    if format.csv() {
+        rec = rec.with_csv(&csv_path).map_err(|e| io(e, &csv_path))?;
+    }
     if let Some(rate) = options.replay_rate {
         rec = rec.with_replay(&sim, rate);
     }
@@ -90,6 +162,9 @@ pub fn run_to_folder_with(
     let result = sim.run(&mut rec, |t| progress(t, duration));
     let wall = t0.elapsed().as_secs_f64();
     rec.flush().map_err(|e| io(e, &csv_path))?;
+    if format.npz() {
+        rec.write_npz(&partial.join("timeseries.npz"), npz_every)?;
+    }
     let (status, error) = match &result {
         Ok(StopReason::Duration) => ("duration", None),
         Ok(StopReason::Detumbled) => ("detumbled", None),
@@ -112,7 +187,20 @@ pub fn run_to_folder_with(
         detumble_version: env!("CARGO_PKG_VERSION"),
         git: options.commit.as_deref().unwrap_or("unknown"),
         scenario_toml,
-        files: ["timeseries.csv", "summary.json", "manifest.json"],
+        files: [(format.npz(), "timeseries.npz"), (format.csv(), "timeseries.csv"), (true, "summary.json"), (true, "manifest.json")]
+            .into_iter()
+            .filter_map(|(on, f)| on.then_some(f))
+            .collect(),
+        npz_dt: format.npz().then(|| npz_every as f64 * record_dt),
+        channels: rec
+            .channels
+            .iter()
+            .map(|c| ManifestChannel {
+                name: &c.name,
+                unit: c.unit,
+                npz_dtype: if c.stored_f64 { "float64" } else { "float32" },
+            })
+            .collect(),
     };
     write_file(&partial, "manifest.json", serde_json::to_string_pretty(&manifest).unwrap_or_default().as_bytes())?;
     report.folder = folder.finish()?;

@@ -1,6 +1,8 @@
-//! Time-series recording: named channels with units, kept in memory (columns) and streamed to
-//! CSV as the run goes, so an interrupted run leaves a valid file.
+//! Time-series recording: named channels with units, kept in memory (full-rate f64 columns),
+//! written at the end as `timeseries.npz` ([`Recorder::write_npz`]) and/or streamed to CSV as
+//! the run goes ([`Recorder::with_csv`], so an interrupted run leaves a valid file).
 
+use super::audit::MomentumProbe;
 use super::{Observer, Simulation};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -17,6 +19,7 @@ pub struct Recorder {
     csv: Option<std::io::BufWriter<std::fs::File>>,
     /// Poses for the report's 3-D replay, when built [`Recorder::with_replay`].
     pub replay: Option<super::replay::Replay>,
+    probe: MomentumProbe,
 }
 
 /// One recorded channel: its name and its unit.
@@ -26,12 +29,20 @@ pub struct Channel {
     pub name: String,
     /// Unit, e.g. `deg/s` (`-` for a count).
     pub unit: &'static str,
+    /// Whether `timeseries.npz` stores it as float64 (time and the system's momentum, for the
+    /// momentum audit); the others are float32 there (7 significant digits).
+    pub stored_f64: bool,
 }
 
 impl Channel {
-    /// A channel `name` [`unit`].
+    /// A channel `name` [`unit`], stored as float32 in `timeseries.npz`.
     fn new(name: String, unit: &'static str) -> Self {
-        Channel { name, unit }
+        Channel { name, unit, stored_f64: false }
+    }
+
+    /// A channel `name` [`unit`] stored as float64 in `timeseries.npz`.
+    fn wide(name: String, unit: &'static str) -> Self {
+        Channel { name, unit, stored_f64: true }
     }
 
     /// The CSV heading `name [unit]`, e.g. `omega_y [deg/s]`.
@@ -42,10 +53,14 @@ impl Channel {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// Deflate level of `timeseries.npz` (miniz 0-10): 1, as floats compress no better at 6 and
+/// level 6 takes several times as long.
+const NPZ_LEVEL: u8 = 1;
+
 impl Recorder {
     /// A recorder with the channels of `sim` (2 arms x 8 DOF, 6 tips).
     pub fn new(sim: &Simulation) -> Self {
-        let mut names: Vec<Channel> = vec![Channel::new("t".into(), "s")];
+        let mut names: Vec<Channel> = vec![Channel::wide("t".into(), "s")];
         for a in AXES {
             names.push(Channel::new(format!("omega_{a}"), "deg/s"));
         }
@@ -87,6 +102,27 @@ impl Recorder {
             names.push(Channel::new(format!("tip{k}_Ft"), "N"));
             names.push(Channel::new(format!("tip{k}_center_distance"), "m"));
         }
+        // the momentum audit (docs/outputs.md): appended, so the columns above keep their places
+        for c in ["w", "x", "y", "z"] {
+            names.push(Channel::new(format!("q_world_from_target_{c}"), "-"));
+        }
+        let per_axis = |names: &mut Vec<Channel>, stem: &str, unit: &'static str, wide: bool| {
+            for a in AXES {
+                let name = format!("{stem}_{a}");
+                names.push(if wide { Channel::wide(name, unit) } else { Channel::new(name, unit) });
+            }
+        };
+        per_axis(&mut names, "omega_target_body", "deg/s", false);
+        per_axis(&mut names, "base_v_world", "m/s", false);
+        per_axis(&mut names, "base_omega_world", "deg/s", false);
+        per_axis(&mut names, "hold_force_world", "N", false);
+        per_axis(&mut names, "hold_torque_at_base_world", "N m", false);
+        per_axis(&mut names, "momentum_world", "N s", true);
+        per_axis(&mut names, "angular_momentum_at_origin_world", "N m s", true);
+        for part in ["robot", "target"] {
+            per_axis(&mut names, &format!("{part}_momentum_world"), "N s", false);
+            per_axis(&mut names, &format!("{part}_angular_momentum_at_origin_world"), "N m s", false);
+        }
         let n = names.len();
         // preallocate for the whole run so recording does not allocate while it runs
         let samples = (sim.scenario().duration / sim.scenario().record_dt).ceil() as usize + 2;
@@ -97,6 +133,7 @@ impl Recorder {
             line: String::with_capacity(24 * n),
             csv: None,
             replay: None,
+            probe: MomentumProbe::new(sim),
         }
     }
 
@@ -178,6 +215,22 @@ impl Recorder {
             let p = rd.world_from_body[tip.body].act_point(&tip.center_body);
             r.push((p - face_center).norm());
         }
+        let qt = sim.target_q();
+        r.extend_from_slice(&qt[3..7]);
+        r.extend(sim.target_v()[..3].iter().map(|x| x.to_degrees()));
+        let (w_base, v_base) = sim.base_velocity_world();
+        r.extend_from_slice(v_base.as_slice());
+        r.extend(w_base.iter().map(|x| x.to_degrees()));
+        let (f_hold, tau_hold) = sim.base_hold_wrench_world();
+        r.extend_from_slice(f_hold.as_slice());
+        r.extend_from_slice(tau_hold.as_slice());
+        let (h_robot, h_target) = self.probe.evaluate(sim);
+        r.extend_from_slice((h_robot.lin + h_target.lin).as_slice());
+        r.extend_from_slice((h_robot.ang + h_target.ang).as_slice());
+        for h in [h_robot, h_target] {
+            r.extend_from_slice(h.lin.as_slice());
+            r.extend_from_slice(h.ang.as_slice());
+        }
         for (col, x) in self.columns.iter_mut().zip(r.iter()) {
             col.push(*x);
         }
@@ -209,6 +262,36 @@ impl Recorder {
             field: format!("recorder.{name}"),
             reason: format!("the recorder has no channel '{name}'"),
         })
+    }
+
+    /// Writes every `every`-th sample recorded so far (from the first; `every` >= 1) to `path`
+    /// as a NumPy `.npz` archive: one member `NAME.npy` per channel, in channel order, float64
+    /// or float32 as [`Channel::stored_f64`], deflated; the units are in the run's
+    /// `manifest.json`. Allocates (call it after the run).
+    pub fn write_npz(&self, path: &std::path::Path, every: usize) -> Result<()> {
+        use crate::npz::Column;
+        let every = every.max(1);
+        let thinned: Vec<Vec<f64>> = if every == 1 {
+            Vec::new()
+        } else {
+            self.columns.iter().map(|c| c.iter().step_by(every).copied().collect()).collect()
+        };
+        let columns: Vec<(&str, Column)> = self
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let v = if every == 1 { &self.columns[k] } else { &thinned[k] };
+                (c.name.as_str(), if c.stored_f64 { Column::F64(v) } else { Column::F32(v) })
+            })
+            .collect();
+        let bytes = crate::npz::to_bytes(&columns, NPZ_LEVEL, path)?;
+        let (dir, file) = match (path.parent(), path.file_name().and_then(|f| f.to_str())) {
+            (Some(d), Some(f)) => (d, f),
+            _ => return Err(crate::files::io_error(path, "not a file path")),
+        };
+        crate::files::write_file(dir, file, &bytes)?;
+        Ok(())
     }
 
     /// Flushes the CSV stream.

@@ -1,0 +1,229 @@
+//! NumPy `.npz` archives of named 1-D float columns: a zip of one `.npy` file per column
+//! (format 1.0, little-endian `<f4` or `<f8`), deflate-compressed, with fixed timestamps so that
+//! the same columns always give the same bytes. `np.load(path)` reads one as a dict of arrays,
+//! `pd.DataFrame(dict(np.load(path)))` as a table. [`read`] reads such archives back (stored or
+//! deflated members of 1-D `<f4`/`<f8` arrays) for tests and tools.
+
+use crate::error::Result;
+use crate::files::io_error;
+use std::path::Path;
+
+/// One column to write: its values (f64 in memory) and how they are stored.
+#[derive(Clone, Copy, Debug)]
+pub enum Column<'a> {
+    /// Stored as float64 (`<f8`), exactly.
+    F64(&'a [f64]),
+    /// Stored as float32 (`<f4`): each value rounded to the nearest f32 (about 7 significant digits).
+    F32(&'a [f64]),
+}
+
+impl Column<'_> {
+    /// The `.npy` file of the column: header and little-endian data.
+    fn npy(&self) -> Vec<u8> {
+        let (descr, n, width) = match self {
+            Column::F64(v) => ("<f8", v.len(), 8),
+            Column::F32(v) => ("<f4", v.len(), 4),
+        };
+        let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({n},), }}");
+        // magic (6) + version (2) + header length (2) + header, padded to a multiple of 64, '\n' last
+        let total = (10 + header.len() + 1).div_ceil(64) * 64;
+        while 10 + header.len() + 1 < total {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = Vec::with_capacity(total + n * width);
+        out.extend_from_slice(b"\x93NUMPY\x01\x00");
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        match self {
+            Column::F64(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Column::F32(v) => v.iter().for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes())),
+        }
+        out
+    }
+}
+
+/// DOS date of 1980-01-01 (the zip epoch), time 00:00: fixed so that outputs are reproducible.
+const DOS_DATE: u16 = (1 << 5) | 1;
+
+/// The bytes of an `.npz` archive of `columns` (`name` -> member `name.npy`), deflated at
+/// `level` (0-10; 0 stores) or an error naming `what` when a member exceeds the zip's 4 GiB.
+pub fn to_bytes(columns: &[(&str, Column)], level: u8, what: &Path) -> Result<Vec<u8>> {
+    let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    for (name, col) in columns {
+        let npy = col.npy();
+        let crc = crc32fast::hash(&npy);
+        let (method, data) = if level == 0 {
+            (0u16, npy.clone())
+        } else {
+            (8u16, miniz_oxide::deflate::compress_to_vec(&npy, level))
+        };
+        let file = format!("{name}.npy");
+        let offset = u32::try_from(out.len()).map_err(|_| too_big())?;
+        let csize = u32::try_from(data.len()).map_err(|_| too_big())?;
+        let usize_ = u32::try_from(npy.len()).map_err(|_| too_big())?;
+        // local file header
+        out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
+        for v in [20u16, 0, method, 0, DOS_DATE] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [crc, csize, usize_] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&(file.len() as u16).to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        out.extend_from_slice(file.as_bytes());
+        out.extend_from_slice(&data);
+        // its central directory entry
+        central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
+        for v in [20u16, 20, 0, method, 0, DOS_DATE] {
+            central.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [crc, csize, usize_] {
+            central.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [file.len() as u16, 0, 0, 0, 0] {
+            central.extend_from_slice(&v.to_le_bytes());
+        }
+        central.extend_from_slice(&0u32.to_le_bytes());
+        central.extend_from_slice(&offset.to_le_bytes());
+        central.extend_from_slice(file.as_bytes());
+    }
+    let n = u16::try_from(columns.len()).map_err(|_| io_error(what, "over 65535 columns"))?;
+    let cd_offset = u32::try_from(out.len()).map_err(|_| too_big())?;
+    let cd_size = central.len() as u32;
+    out.extend_from_slice(&central);
+    out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+    for v in [0u16, 0, n, n] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out.extend_from_slice(&cd_size.to_le_bytes());
+    out.extend_from_slice(&cd_offset.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    Ok(out)
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+}
+
+/// Reads an `.npz` archive of 1-D `<f4`/`<f8` arrays: `(name, values as f64)` in archive order;
+/// a malformed archive is an [`Error::Io`](crate::Error::Io) naming `path` and what is wrong.
+pub fn read(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
+    parse(&bytes).map_err(|reason| io_error(path, reason))
+}
+
+/// [`read`] on the archive's bytes; the error says what is wrong.
+pub fn parse(b: &[u8]) -> std::result::Result<Vec<(String, Vec<f64>)>, String> {
+    let bad = |what: &str| format!("not a readable .npz archive: {what}");
+    // the end-of-central-directory record (a comment of up to 64 KiB may follow it)
+    let eocd = (0..b.len().saturating_sub(21))
+        .rev()
+        .take(65536 + 22)
+        .find(|&i| u32_at(b, i) == Some(0x0605_4b50))
+        .ok_or_else(|| bad("no end of central directory"))?;
+    let n = u16_at(b, eocd + 10).ok_or_else(|| bad("truncated"))? as usize;
+    let mut at = u32_at(b, eocd + 16).ok_or_else(|| bad("truncated"))? as usize;
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        if u32_at(b, at) != Some(0x0201_4b50) {
+            return Err(bad("bad central directory entry"));
+        }
+        let field = |o: usize| u16_at(b, at + o).map(usize::from).ok_or_else(|| bad("truncated"));
+        let method = field(10)?;
+        let csize = u32_at(b, at + 20).ok_or_else(|| bad("truncated"))? as usize;
+        let (name_len, extra_len, comment_len) = (field(28)?, field(30)?, field(32)?);
+        let local = u32_at(b, at + 42).ok_or_else(|| bad("truncated"))? as usize;
+        let name = b.get(at + 46..at + 46 + name_len).ok_or_else(|| bad("truncated"))?;
+        let name = String::from_utf8_lossy(name).into_owned();
+        at += 46 + name_len + extra_len + comment_len;
+        if u32_at(b, local) != Some(0x0403_4b50) {
+            return Err(bad("bad local header"));
+        }
+        let start = local + 30 + u16_at(b, local + 26).unwrap_or(0) as usize + u16_at(b, local + 28).unwrap_or(0) as usize;
+        let data = b.get(start..start + csize).ok_or_else(|| bad("truncated member"))?;
+        let npy = match method {
+            0 => data.to_vec(),
+            8 => miniz_oxide::inflate::decompress_to_vec(data).map_err(|e| bad(&format!("{name}: {e:?}")))?,
+            m => return Err(bad(&format!("{name}: compression method {m}"))),
+        };
+        let key = name.strip_suffix(".npy").unwrap_or(&name).to_string();
+        out.push((key, parse_npy(&npy).map_err(|e| bad(&format!("{name}: {e}")))?));
+    }
+    Ok(out)
+}
+
+/// The values of a 1-D little-endian `<f4`/`<f8` `.npy` file.
+fn parse_npy(b: &[u8]) -> std::result::Result<Vec<f64>, String> {
+    if !b.starts_with(b"\x93NUMPY") {
+        return Err("no .npy magic".into());
+    }
+    let (len, start) = match b.get(6) {
+        Some(1) => (u16_at(b, 8).ok_or("truncated")? as usize, 10),
+        Some(2 | 3) => (u32_at(b, 8).ok_or("truncated")? as usize, 12),
+        _ => return Err("unknown .npy version".into()),
+    };
+    let header = std::str::from_utf8(b.get(start..start + len).ok_or("truncated header")?).map_err(|e| e.to_string())?;
+    let data = &b[start + len..];
+    if header.contains("'fortran_order': True") {
+        return Err("Fortran order".into());
+    }
+    let shape = header.split("'shape':").nth(1).and_then(|s| s.split(')').next()).ok_or("no shape")?;
+    let dims: Vec<&str> = shape.trim().trim_start_matches('(').split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    let n: usize = match dims.as_slice() {
+        [d] => d.parse().map_err(|_| "bad shape")?,
+        _ => return Err(format!("shape ({shape}) is not 1-D")),
+    };
+    let values: Vec<f64> = if header.contains("'<f8'") {
+        data.chunks_exact(8).take(n).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect()
+    } else if header.contains("'<f4'") {
+        data.chunks_exact(4).take(n).map(|c| f32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as f64).collect()
+    } else {
+        return Err("dtype is neither <f4 nor <f8".into());
+    };
+    if values.len() != n {
+        return Err(format!("{} values for shape ({n},)", values.len()));
+    }
+    Ok(values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_round_trip_exactly_in_f64_and_to_f32_rounding() {
+        let a: Vec<f64> = (0..1000).map(|k| (k as f64 * 0.37).sin() * 1e3 + 1.0 / 3.0).collect();
+        let b: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+        for level in [0, 6] {
+            let bytes = to_bytes(&[("a", Column::F64(&a)), ("b_f32", Column::F32(&b))], level, Path::new("x")).unwrap();
+            let back = parse(&bytes).unwrap();
+            assert_eq!(back[0].0, "a");
+            assert_eq!(back[1].0, "b_f32");
+            assert_eq!(back[0].1, a, "f64 is exact");
+            // f32 storage is the nearest f32 (round to nearest), nothing else
+            for (x, y) in back[1].1.iter().zip(&b) {
+                assert_eq!(*x, *y as f32 as f64);
+            }
+        }
+    }
+
+    #[test]
+    fn npy_headers_are_aligned_and_truncation_is_an_error() {
+        let v = [1.0, 2.0];
+        let npy = Column::F32(&v).npy();
+        let hlen = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+        assert_eq!((10 + hlen) % 64, 0, "numpy aligns the data to 64 bytes");
+        assert_eq!(npy[10 + hlen - 1], b'\n');
+        let bytes = to_bytes(&[("v", Column::F64(&v))], 6, Path::new("x")).unwrap();
+        assert!(parse(&bytes[..bytes.len() / 2]).is_err());
+        assert!(parse(b"not a zip").is_err());
+    }
+}
