@@ -9,8 +9,9 @@
 #
 # BIN defaults to target/release/detumble. The cases are the four runs of `detumble paper`
 # (full length) and one 60 s run per integrator (the sampled ones with the apparent-inertia
-# estimate, which zero-order-hold control needs). Compared: timeseries.csv and contacts.csv
-# where written, and summary.json without its wall-clock, version and folder fields. Exit status 0 when every file
+# estimate, which zero-order-hold control needs). A BIN that knows `--timeseries` runs with
+# `--timeseries both`. Compared: timeseries.npz (deterministic: fixed zip timestamps),
+# timeseries.csv and contacts.csv where written, and summary.json without its wall-clock, version and folder fields. Exit status 0 when every file
 # is identical, 1 otherwise (the differing files are listed).
 set -euo pipefail
 
@@ -35,10 +36,14 @@ cases=(
 
 run_all() { # BIN DIR
   local b=$1 d=$2 pids=() n=0
+  # builds from before timeseries.npz write only the CSV and have no --timeseries
+  local both=0
+  if "$b" run --help 2>/dev/null | grep -q -- '--timeseries'; then both=1; fi
   mkdir -p "$d"
   for c in "${cases[@]}"; do
     IFS='|' read -r name sc sets <<<"$c"
     local args=(run "$sc" --out "$d/$name" --no-plots --set "name=$name")
+    if ((both)); then args+=(--timeseries both); fi
     for s in $sets; do args+=(--set "$s"); done
     # a diverging case is still compared (its status and records must match too)
     ("$b" "${args[@]}" >"$d/$name.log" 2>&1 || true) &
@@ -67,7 +72,7 @@ compare() { # REF NEW
   for c in "${cases[@]}"; do
     IFS='|' read -r name _ _ <<<"$c"
     local a="$ref/$name/$name" b="$new/$name/$name"
-    for f in timeseries.csv contacts.csv; do
+    for f in timeseries.npz timeseries.csv contacts.csv; do
       if [[ -f "$a/$f" || -f "$b/$f" ]]; then
         if cmp -s "$a/$f" "$b/$f"; then echo "same    $name/$f"; else echo "DIFFERS $name/$f"; bad=1; fi
       fi

@@ -331,7 +331,8 @@ pub struct PaperArgs {
     no_plots: bool,
     /// Do not write report.html (the 3-D replay of the four runs, Table 5, claims, figures).
     #[arg(long)]
-    no_report: bool,    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
+    no_report: bool,
+    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
     /// tenth of the CSV), `csv` (`timeseries.csv`, streamed, full precision) or `both`
     /// (docs/outputs.md).
     #[arg(long, value_name = "npz|csv|both", default_value = "npz")]

@@ -31,7 +31,8 @@ pub struct RunArgs {
     /// Also write OUT/NAME/report.html: a 3-D replay, the figures and the metrics in one
     /// self-contained page (docs/report.md).
     #[arg(long)]
-    report: bool,    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
+    report: bool,
+    /// Which time-series files each run writes: `npz` (default, `timeseries.npz`, about a
     /// tenth of the CSV), `csv` (`timeseries.csv`, streamed, full precision) or `both`
     /// (docs/outputs.md).
     #[arg(long, value_name = "npz|csv|both", default_value = "npz")]

@@ -47,15 +47,31 @@ fn a_short_run_writes_its_files() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let run = dir.join("sim1_deformable");
-    for f in ["timeseries.csv", "summary.json", "manifest.json"] {
+    for f in ["timeseries.npz", "summary.json", "manifest.json"] {
         assert!(run.join(f).exists(), "{f} missing");
     }
+    assert!(!run.join("timeseries.csv").exists(), "the CSV is written only when asked for");
     assert!(!dir.join("sim1_deformable.partial").exists());
+    // the npz: every channel at 25 Hz (4 s: 100 samples), time first, all finite
+    let npz = detumble::npz::read(&run.join("timeseries.npz")).unwrap();
+    assert_eq!(npz[0].0, "t");
+    assert_eq!(npz[1].0, "omega_x");
+    assert!(npz.iter().all(|(_, v)| v.len() == 100 && v.iter().all(|x| x.is_finite())));
+    // with --timeseries csv: the CSV, the same channels at every record_dt (4 s: 400 rows)
+    let out = exe()
+        .args(["run", "sim1_deformable", "--set", "duration=4", "--set", "effector.schedule=[0.0, 2.0]"])
+        .args(["--no-plots", "--timeseries", "csv", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!run.join("timeseries.npz").exists(), "csv only");
     let csv = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(header.starts_with("t [s],omega_x [deg/s]"));
     let cols = header.split(',').count();
+    assert_eq!(cols, npz.len());
     let rows: Vec<&str> = lines.collect();
     assert!(rows.len() >= 400);
     assert!(rows.iter().all(|r| r.split(',').count() == cols && r.split(',').all(|x| x.parse::<f64>().is_ok())));
@@ -104,6 +120,8 @@ fn a_diverging_run_exits_2_and_keeps_its_files() {
             "--set",
             "contact.normal={law = \"linear\", stiffness = 1e12, damping = 0.0}",
             "--no-plots",
+            "--timeseries",
+            "both",
             "--out",
         ])
         .arg(&dir)
@@ -117,7 +135,11 @@ fn a_diverging_run_exits_2_and_keeps_its_files() {
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "diverged");
     let csv = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
-    assert!(csv.lines().count() > 100, "partial time series kept");
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 100, "partial time series kept");
+    // the npz is written at the end of a diverged run too: every 4th of the CSV's rows
+    let npz = detumble::npz::read(&run.join("timeseries.npz")).unwrap();
+    assert_eq!(npz[0].1.len(), rows.div_ceil(4), "{rows} CSV rows");
 }
 
 #[test]

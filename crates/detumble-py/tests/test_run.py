@@ -29,8 +29,8 @@ def bitwise_equal(a, b, path="summary"):
 def test_run_matches_the_cli_bit_for_bit(cli, tmp_path):
     # the whole built-in SMC study (900 s): every Table 5 metric, including the 400-500 s window
     res = detumble.run(detumble.Scenario.builtin("sim2_smc"))
-    subprocess.run([cli, "run", "sim2_smc", "--out", str(tmp_path), "--no-plots"], check=True,
-                   capture_output=True)
+    subprocess.run([cli, "run", "sim2_smc", "--out", str(tmp_path), "--no-plots", "--timeseries", "both"],
+                   check=True, capture_output=True)
     cli_summary = json.load(open(tmp_path / "sim2_smc" / "summary.json"))
     assert cli_summary["status"] == res.status
     # JSON null is NaN on the Python side
@@ -43,6 +43,19 @@ def test_run_matches_the_cli_bit_for_bit(cli, tmp_path):
     assert header == list(res.timeseries) and csv.shape == (len(res), len(header))
     for k, name in enumerate(header):
         np.testing.assert_array_equal(csv[:, k], res.timeseries[name], err_msg=name)
+    # and timeseries.npz (one line for numpy, one for pandas): every 4th record (25 Hz), the
+    # same values, float64 where the manifest says so and rounded to float32 elsewhere
+    npz = np.load(tmp_path / "sim2_smc" / "timeseries.npz")
+    manifest = json.load(open(tmp_path / "sim2_smc" / "manifest.json"))
+    assert list(npz.keys()) == header == [c["name"] for c in manifest["channels"]]
+    assert manifest["npz_dt"] == pytest.approx(0.04)
+    for c in manifest["channels"]:
+        name, dtype = c["name"], np.dtype(c["npz_dtype"])
+        assert npz[name].dtype == dtype, name
+        np.testing.assert_array_equal(npz[name], res.timeseries[name][::4].astype(dtype), err_msg=name)
+    pd = pytest.importorskip("pandas")
+    df = pd.DataFrame(dict(np.load(tmp_path / "sim2_smc" / "timeseries.npz")))
+    assert list(df.columns) == header and len(df) == len(res.timeseries["t"][::4])
 
 
 def test_run_with_overrides_matches_the_cli(cli, tmp_path):

@@ -55,11 +55,8 @@ pub fn to_bytes(columns: &[(&str, Column)], level: u8, what: &Path) -> Result<Ve
     for (name, col) in columns {
         let npy = col.npy();
         let crc = crc32fast::hash(&npy);
-        let (method, data) = if level == 0 {
-            (0u16, npy.clone())
-        } else {
-            (8u16, miniz_oxide::deflate::compress_to_vec(&npy, level))
-        };
+        let (method, data) =
+            if level == 0 { (0u16, npy.clone()) } else { (8u16, miniz_oxide::deflate::compress_to_vec(&npy, level)) };
         let file = format!("{name}.npy");
         let offset = u32::try_from(out.len()).map_err(|_| too_big())?;
         let csize = u32::try_from(data.len()).map_err(|_| too_big())?;
@@ -147,7 +144,8 @@ pub fn parse(b: &[u8]) -> std::result::Result<Vec<(String, Vec<f64>)>, String> {
         if u32_at(b, local) != Some(0x0403_4b50) {
             return Err(bad("bad local header"));
         }
-        let start = local + 30 + u16_at(b, local + 26).unwrap_or(0) as usize + u16_at(b, local + 28).unwrap_or(0) as usize;
+        let start =
+            local + 30 + u16_at(b, local + 26).unwrap_or(0) as usize + u16_at(b, local + 28).unwrap_or(0) as usize;
         let data = b.get(start..start + csize).ok_or_else(|| bad("truncated member"))?;
         let npy = match method {
             0 => data.to_vec(),
@@ -170,13 +168,15 @@ fn parse_npy(b: &[u8]) -> std::result::Result<Vec<f64>, String> {
         Some(2 | 3) => (u32_at(b, 8).ok_or("truncated")? as usize, 12),
         _ => return Err("unknown .npy version".into()),
     };
-    let header = std::str::from_utf8(b.get(start..start + len).ok_or("truncated header")?).map_err(|e| e.to_string())?;
+    let header =
+        std::str::from_utf8(b.get(start..start + len).ok_or("truncated header")?).map_err(|e| e.to_string())?;
     let data = &b[start + len..];
     if header.contains("'fortran_order': True") {
         return Err("Fortran order".into());
     }
     let shape = header.split("'shape':").nth(1).and_then(|s| s.split(')').next()).ok_or("no shape")?;
-    let dims: Vec<&str> = shape.trim().trim_start_matches('(').split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    let dims: Vec<&str> =
+        shape.trim().trim_start_matches('(').split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
     let n: usize = match dims.as_slice() {
         [d] => d.parse().map_err(|_| "bad shape")?,
         _ => return Err(format!("shape ({shape}) is not 1-D")),

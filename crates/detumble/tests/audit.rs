@@ -21,8 +21,7 @@ fn run(dir: &Path) -> std::path::PathBuf {
     let mut sc = Scenario { duration: 3.0, name: "audit".into(), ..Default::default() };
     sc.effector.schedule = [0.0, 0.5];
     assert!(sc.base.hold, "the audit needs a base hold (the only external wrench)");
-    let options =
-        RunOptions { timeseries: TimeseriesFormat::Both, npz_dt: Some(sc.record_dt), ..Default::default() };
+    let options = RunOptions { timeseries: TimeseriesFormat::Both, npz_dt: Some(sc.record_dt), ..Default::default() };
     let (report, _) = run_to_folder_with(sc, dir, [0.0, 3.0], &options, |_, _| {}).unwrap();
     assert_eq!(report.status, "duration");
     report.folder
@@ -84,7 +83,11 @@ fn momentum_changes_by_the_base_holds_impulse_in_the_written_records() {
     let fmax = (0..n).map(|k| norm(vec3(&ts, "hold_force_world", k))).fold(0.0, f64::max);
     let tol = trunc + 3.0 * fmax * 2f64.powi(-24) + 1e-6 * norm(impulse);
     let err = norm([0, 1, 2].map(|i| dp[i] - impulse[i]));
-    eprintln!("linear: |dP| {:.4e} N s, |impulse| {:.4e}, residual {err:.3e}, bound {tol:.3e}", norm(dp), norm(impulse));
+    eprintln!(
+        "linear: |dP| {:.4e} N s, |impulse| {:.4e}, residual {err:.3e}, bound {tol:.3e}",
+        norm(dp),
+        norm(impulse)
+    );
     assert!(norm(impulse) > 10.0 * tol, "the impulse ({:e}) is too small to audit", norm(impulse));
     assert!(err <= tol, "dP - int F = {err:e} N s > {tol:e}");
 
@@ -95,19 +98,27 @@ fn momentum_changes_by_the_base_holds_impulse_in_the_written_records() {
         [m[0] + tau[0], m[1] + tau[1], m[2] + tau[2]]
     };
     let (ang_impulse, trunc) = trapezoid(t, last, moment);
-    let (l0, l1) = (vec3(&ts, "angular_momentum_at_origin_world", first), vec3(&ts, "angular_momentum_at_origin_world", last));
+    let (l0, l1) =
+        (vec3(&ts, "angular_momentum_at_origin_world", first), vec3(&ts, "angular_momentum_at_origin_world", last));
     let dl = [0, 1, 2].map(|i| l1[i] - l0[i]);
     let mmax = (0..n).map(|k| norm(moment(k))).fold(0.0, f64::max);
     let tol = trunc + 3.0 * 3.0 * mmax * 2f64.powi(-24) + 1e-6 * norm(ang_impulse);
     let err = norm([0, 1, 2].map(|i| dl[i] - ang_impulse[i]));
-    eprintln!("angular: |dL| {:.4e} N m s, |impulse| {:.4e}, residual {err:.3e}, bound {tol:.3e}", norm(dl), norm(ang_impulse));
+    eprintln!(
+        "angular: |dL| {:.4e} N m s, |impulse| {:.4e}, residual {err:.3e}, bound {tol:.3e}",
+        norm(dl),
+        norm(ang_impulse)
+    );
     assert!(norm(ang_impulse) > 10.0 * tol, "the angular impulse ({:e}) is too small to audit", norm(ang_impulse));
     assert!(err <= tol, "dL - int M = {err:e} N m s > {tol:e}");
 
     // and the parts add up to the system (robot and target float32: 2^-24 of the largest part)
-    for (sys, parts) in [("momentum_world", "momentum_world"), ("angular_momentum_at_origin_world", "angular_momentum_at_origin_world")] {
+    for (sys, parts) in
+        [("momentum_world", "momentum_world"), ("angular_momentum_at_origin_world", "angular_momentum_at_origin_world")]
+    {
         for k in 0..n {
-            let (s, r, g) = (vec3(&ts, sys, k), vec3(&ts, &format!("robot_{parts}"), k), vec3(&ts, &format!("target_{parts}"), k));
+            let (s, r, g) =
+                (vec3(&ts, sys, k), vec3(&ts, &format!("robot_{parts}"), k), vec3(&ts, &format!("target_{parts}"), k));
             let scale = norm(r).max(norm(g));
             assert!(norm([0, 1, 2].map(|i| s[i] - r[i] - g[i])) <= 2.0 * scale * 2f64.powi(-23), "{sys} at sample {k}");
         }
@@ -197,7 +208,8 @@ fn the_default_npz_thins_to_its_period_and_bad_periods_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let mut sc = Scenario { duration: 1.0, name: "thin".into(), ..Default::default() };
     sc.effector.schedule = [0.0, 0.5];
-    let (report, rec) = run_to_folder_with(sc.clone(), dir.path(), [0.0, 1.0], &RunOptions::default(), |_, _| {}).unwrap();
+    let (report, rec) =
+        run_to_folder_with(sc.clone(), dir.path(), [0.0, 1.0], &RunOptions::default(), |_, _| {}).unwrap();
     assert!(!report.folder.join("timeseries.csv").exists(), "the CSV is an option");
     let ts = load(&report.folder);
     let every = (detumble::sim::output::DEFAULT_NPZ_DT / sc.record_dt).round() as usize;

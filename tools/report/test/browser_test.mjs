@@ -43,10 +43,11 @@ if (!reportPath) {
   const bin = resolve(args.detumble || 'target/debug/detumble');
   const runDir = join(out, 'run');
   // 10 s with the approach shortened to 2 s: the tips touch at about 1.3 s, so the force
-  // arrows and the HUD forces are exercised; the target turns at about 20 deg/s
+  // arrows and the HUD forces are exercised; the target turns at about 20 deg/s; the time series as
+  // CSV (--timeseries csv: every record_dt, full precision) for the hover check
   execFileSync(
     bin,
-    ['run', 'sim2_ppasmc', '--set', 'duration=10', '--set', 'effector.schedule=[0.0, 2.0]', '--report', '--no-plots', '--out', runDir],
+    ['run', 'sim2_ppasmc', '--set', 'duration=10', '--set', 'effector.schedule=[0.0, 2.0]', '--report', '--no-plots', '--timeseries', 'csv', '--out', runDir],
     { stdio: ['ignore', 'inherit', 'inherit'] },
   );
   reportPath = join(runDir, 'sim2_ppasmc', 'report.html');

@@ -23,8 +23,10 @@ class RunResult:
 
     Attributes:
         name: scenario name.
-        timeseries: ``{channel: numpy array}``, one sample per ``record_dt`` (channel ``"t"`` [s]
-            is the time); the channels of ``timeseries.csv`` without their unit suffix.
+        timeseries: ``{channel: numpy array}``, float64, one sample per ``record_dt`` (channel
+            ``"t"`` [s] is the time): the channels of a run folder's ``timeseries.npz`` (there
+            float32 except time and momentum, 25 Hz by default) and ``timeseries.csv`` (there
+            with the unit in the heading); the units are also in its ``manifest.json``.
         units: ``{channel: unit}``, e.g. ``units["omega_y"] == "deg/s"``.
         summary: the metrics (paper Table 5 and more) as a dict, the ``summary`` of the CLI's
             ``summary.json``; NaN where the CLI writes null.

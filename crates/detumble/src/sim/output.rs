@@ -137,7 +137,10 @@ pub fn run_to_folder_with(
     let name = scenario.name.clone();
     let npz_dt = options.npz_dt.unwrap_or(DEFAULT_NPZ_DT);
     if !(npz_dt.is_finite() && npz_dt > 0.0) {
-        return Err(crate::Error::InvalidParameter { field: "npz_dt".into(), reason: format!("must be > 0, not {npz_dt}") });
+        return Err(crate::Error::InvalidParameter {
+            field: "npz_dt".into(),
+            reason: format!("must be > 0, not {npz_dt}"),
+        });
     }
     let npz_every = ((npz_dt / scenario.record_dt).round() as usize).max(1);
     let out = OutDir::create(out)?;
@@ -187,10 +190,15 @@ pub fn run_to_folder_with(
         detumble_version: env!("CARGO_PKG_VERSION"),
         git: options.commit.as_deref().unwrap_or("unknown"),
         scenario_toml,
-        files: [(format.npz(), "timeseries.npz"), (format.csv(), "timeseries.csv"), (true, "summary.json"), (true, "manifest.json")]
-            .into_iter()
-            .filter_map(|(on, f)| on.then_some(f))
-            .collect(),
+        files: [
+            (format.npz(), "timeseries.npz"),
+            (format.csv(), "timeseries.csv"),
+            (true, "summary.json"),
+            (true, "manifest.json"),
+        ]
+        .into_iter()
+        .filter_map(|(on, f)| on.then_some(f))
+        .collect(),
         npz_dt: format.npz().then(|| npz_every as f64 * record_dt),
         channels: rec
             .channels
