@@ -199,7 +199,7 @@ pub fn run_to_folder_with(
         .into_iter()
         .filter_map(|(on, f)| on.then_some(f))
         .collect(),
-        npz_dt: format.npz().then(|| npz_every as f64 * record_dt),
+        npz_dt: format.npz().then_some(npz_every as f64 * record_dt),
         channels: rec
             .channels
             .iter()
