@@ -80,6 +80,64 @@ impl Default for PpasmcConfig {
     }
 }
 
+/// Actuator limits of one arm (`[control.limits]`): the most torque each joint's drive and the
+/// most force the effector drive can deliver. Applied where the command reaches the plant
+/// (`|Q| <= limit`) and handed to the controllers ([`JointController::set_limits`]), whose
+/// anti-windup works on the saturated command.
+///
+/// Defaults (`docs/control.md`, "Actuator limits"): sized so that each joint can hold a design
+/// tip force of 20 N at its lever to the fingertips with the arm stretched (links 0.8, 2.5,
+/// 2.0, 1.0 m plus about 0.6 m of wrist and hand), rounded up; the effector drive so that it
+/// can press with 20 N of total normal force (`Q = F_n dL/dx_c`, 1.1 to 1.8 N of drive per N
+/// of normal force at `x_c` = 0.17 to 0.1 m) with margin. The paper's four runs peak at 2.7 N m on joint 1 and
+/// 0.52 N on the drive, so the defaults never bind there.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorLimits {
+    /// Peak torque of arm joints 1-7 \[N m\] (default `[150, 125, 75, 35, 12, 12, 12]`;
+    /// `inf` (not writable in TOML: use a large number) lifts a limit).
+    pub joint_torque: [f64; 7],
+    /// Peak force of the effector drive `x_c` \[N\] (default 40).
+    pub drive_force: f64,
+}
+
+impl Default for ActuatorLimits {
+    fn default() -> Self {
+        ActuatorLimits { joint_torque: [150.0, 125.0, 75.0, 35.0, 12.0, 12.0, 12.0], drive_force: 40.0 }
+    }
+}
+
+impl ActuatorLimits {
+    /// No limits (every entry `+inf`): the unsaturated laws.
+    pub const NONE: ActuatorLimits = ActuatorLimits { joint_torque: [f64::INFINITY; 7], drive_force: f64::INFINITY };
+
+    /// The limits per controlled DOF of one arm: joints 1-7 \[N m\], then the drive \[N\].
+    pub fn per_dof(&self) -> [f64; 8] {
+        let mut out = [self.drive_force; 8];
+        out[..7].copy_from_slice(&self.joint_torque);
+        out
+    }
+
+    /// Checks that every limit is positive (`+inf` allowed, NaN not); errors name the field
+    /// under `prefix` (e.g. `control.limits.joint_torque[2]`).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        let ok = |x: f64| x > 0.0 && !x.is_nan();
+        if let Some(k) = self.joint_torque.iter().position(|&x| !ok(x)) {
+            return Err(Error::InvalidParameter {
+                field: format!("{prefix}.joint_torque[{k}]"),
+                reason: format!("must be > 0 N m, got {}", self.joint_torque[k]),
+            });
+        }
+        if !ok(self.drive_force) {
+            return Err(Error::InvalidParameter {
+                field: format!("{prefix}.drive_force"),
+                reason: format!("must be > 0 N, got {}", self.drive_force),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Computed-torque gains.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]

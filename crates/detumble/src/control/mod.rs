@@ -21,7 +21,7 @@ pub mod base_hold;
 
 pub use boundary::{Boundary, BoundaryFn};
 pub use computed_torque::{ComputedTorque, CtGains};
-pub use config::{build, ComputedTorqueConfig, ControlLaw, ControllerKind, PpasmcConfig, SmcConfig};
+pub use config::{build, ActuatorLimits, ComputedTorqueConfig, ControlLaw, ControllerKind, PpasmcConfig, SmcConfig};
 pub use ppasmc::{Ppasmc, PpasmcGains};
 pub use ppc::Funnel;
 pub use smc::{Smc, SmcGains};
@@ -161,6 +161,15 @@ pub trait JointController {
     }
     /// Resets the clamp-event counter to `n` (a multi-stage integrator counts each step once).
     fn set_clamp_events(&mut self, _n: u64) {}
+    /// Hands over the actuator limits `|Q_k| <= q_max[k]` of its DOFs (joints \[N m\], drive
+    /// \[N\]; `+inf`: none), called once at set-up. A controller with integral or adaptive
+    /// states clips its commands to them and keeps its states from winding up against them
+    /// (default: ignored; the simulation clips every command where it reaches the plant).
+    fn set_limits(&mut self, _q_max: &[f64]) {}
+    /// Conditional integration of DOF `k`, set before an update by an outer loop that has
+    /// saturated: `direction = 1.0` stops the integral action from raising the command,
+    /// `-1.0` from lowering it, `0.0` releases it (default: ignored, for laws without one).
+    fn hold_integral(&mut self, _k: usize, _direction: f64) {}
     /// Sliding variables of the last update.
     fn sliding(&self) -> &[f64];
     /// How many (DOF, update) pairs had their error clamped at the funnel margin (0 for

@@ -14,12 +14,36 @@
 //! With `e_beta = beta_hat - beta`, `e_f = f_hat - f` and the Lyapunov function
 //! `V = beta s^2 / 2 + e_beta^2 / (2 gamma_beta) + e_f^2 / (2 gamma_f)` (E16: weighted by the
 //! true `beta`), `V_dot = -beta_hat (k s^2 + epsilon s sw(s)) <= 0` while `beta_hat > 0`.
+//!
+//! **Anti-windup** (`docs/control.md` §4, "Wind-up"). `f_hat` is an integral action (gain
+//! `gamma_f / alpha^2` for small errors), so it winds up whenever the loop cannot act on its
+//! error. Three guards, all inactive while nothing saturates (the unsaturated law is unchanged
+//! to the bit):
+//!
+//! * actuator limit `|Q| <= Q_max` ([`JointController::set_limits`]): the command is clipped and
+//!   `f_hat` is back-calculated, `f_hat_dot += (Q_raw - Q_sat) / T_t` (Astrom & Hagglund,
+//!   *PID Controllers: Theory, Design and Tuning*, 1995, integrator windup, back-calculation)
+//!   with the tracking time `T_t = sqrt(T_i T_d) = sqrt(K_d / K_i)` of the law's small-error
+//!   PID form (`K_d = beta_hat(0) (k + lambda)`, `K_i = gamma_f lambda / alpha_inf^2`), at least
+//!   [`MIN_TRACKING_TIME`]; `beta_hat` is frozen while the command is clipped (its gradient is
+//!   that of the unsaturated loop);
+//! * projection of `f_hat` onto `[-Q_max, Q_max]` (Ioannou & Sun, *Robust Adaptive Control*,
+//!   1996, the projection modification): an estimate the actuator cannot realize is useless,
+//!   and the set is bounded whatever the excitation;
+//! * conditional integration ([`JointController::hold_integral`], Astrom & Hagglund): an outer
+//!   loop that has saturated (the impedance adjustment at its retreat limit) stops `f_hat` and
+//!   `beta_hat` from pushing the command further in the direction the outer loop can no longer
+//!   correct.
 
 use super::boundary::{Boundary, BoundaryFn};
 use super::ppc::{Funnel, Transformed};
 use super::{JointController, Switching};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
+
+/// Smallest back-calculation tracking time \[s\] (ten 1 kHz control periods, so that the
+/// explicit integrators stay well inside their stability limit).
+pub const MIN_TRACKING_TIME: f64 = 0.01;
 
 /// PPASMC gains for one DOF.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -144,6 +168,14 @@ pub struct Ppasmc {
     /// Number of (DOF, update) pairs whose error was clamped at the funnel margin.
     pub clamp_events: u64,
     s: Vec<f64>,
+    /// Actuator limit `Q_max` per DOF (`+inf`: none) [N m; N].
+    q_max: Vec<f64>,
+    /// Back-calculation tracking time `T_t` per DOF \[s\].
+    tracking: Vec<f64>,
+    /// `Q_raw - Q_sat` of the last evaluation per DOF (0 unless clipped) [N m; N].
+    excess: Vec<f64>,
+    /// Conditional-integration hold per DOF (+1: `f_hat` may not raise `Q`, -1: may not lower it, 0: free).
+    hold: Vec<f64>,
 }
 
 impl Ppasmc {
@@ -180,6 +212,15 @@ impl Ppasmc {
                 reason: format!("must be positive, got {}", beta0[k]),
             });
         }
+        let tracking = gains
+            .iter()
+            .zip(&boundaries)
+            .zip(&beta0)
+            .map(|((g, b), &beta)| {
+                let a_inf = b.eval(1e9).0;
+                (beta * (g.k + g.lambda) * a_inf * a_inf / (g.gamma_f * g.lambda)).sqrt().max(MIN_TRACKING_TIME)
+            })
+            .collect();
         let beta_min = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[0]).collect();
         let beta_max = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[1]).collect();
         Ok(Ppasmc {
@@ -193,6 +234,10 @@ impl Ppasmc {
             last: vec![PpasmcLaw::default(); n],
             clamp_events: 0,
             s: vec![0.0; n],
+            q_max: vec![f64::INFINITY; n],
+            tracking,
+            excess: vec![0.0; n],
+            hold: vec![0.0; n],
         })
     }
 
@@ -215,9 +260,10 @@ impl Ppasmc {
     }
 
     /// The law of DOF `k` at time `t` [s] from its current estimates: counts a clamp event,
-    /// keeps the sliding variable and the evaluation (for `advance`).
+    /// keeps the sliding variable, the evaluation (for `advance`) and the excess over the
+    /// actuator limit; returns the evaluation and the saturated command.
     #[inline]
-    fn evaluate(&mut self, k: usize, t: f64, e: f64, e_dot: f64, xr_ddot: f64) -> PpasmcLaw {
+    fn evaluate(&mut self, k: usize, t: f64, e: f64, e_dot: f64, xr_ddot: f64) -> (PpasmcLaw, f64) {
         let alpha = self.boundaries[k].eval(t);
         let law = ppasmc_law(&self.gains[k], &self.funnel, alpha, e, e_dot, xr_ddot, self.beta_hat[k], self.f_hat[k]);
         if law.transformed.clamped {
@@ -225,7 +271,58 @@ impl Ppasmc {
         }
         self.s[k] = law.s;
         self.last[k] = law;
-        law
+        let lim = self.q_max[k];
+        let q = law.q.clamp(-lim, lim);
+        self.excess[k] = if q == law.q { 0.0 } else { law.q - q };
+        (law, q)
+    }
+
+    /// `d beta_hat / dt` of DOF `k` at the last evaluation: the law's, frozen while the
+    /// command is clipped, and held where it would move the command in the held direction
+    /// (`dQ/d beta_hat = (Q + f_hat) / beta_hat`; before the projection onto
+    /// `[beta_min, beta_max]`).
+    #[inline]
+    fn beta_rate(&self, k: usize) -> f64 {
+        let law = &self.last[k];
+        let h = self.hold[k];
+        if self.excess[k] != 0.0 || (h != 0.0 && h * law.beta_hat_dot * (law.q + self.f_hat[k]) > 0.0) {
+            0.0
+        } else {
+            law.beta_hat_dot
+        }
+    }
+
+    /// `d f_hat / dt` of DOF `k` at the last evaluation without the back-calculation: the
+    /// law's, held (conditional integration) and projected onto `[-Q_max, Q_max]`.
+    #[inline]
+    fn f_adapt_rate(&self, k: usize) -> f64 {
+        let r = self.last[k].f_hat_dot;
+        let h = self.hold[k];
+        // Q = ... - f_hat: f_hat falling raises Q
+        if (h > 0.0 && r < 0.0) || (h < 0.0 && r > 0.0) {
+            return 0.0;
+        }
+        let (f, m) = (self.f_hat[k], self.q_max[k]);
+        if (f >= m && r > 0.0) || (f <= -m && r < 0.0) {
+            return 0.0;
+        }
+        r
+    }
+
+    /// The back-calculation rate of `f_hat` of DOF `k`, `(Q_raw - Q_sat) / T_t` (0 unless clipped).
+    #[inline]
+    fn f_back_rate(&self, k: usize) -> f64 {
+        self.excess[k] / self.tracking[k]
+    }
+
+    /// The back-calculation tracking time `T_t` of DOF `k` \[s\].
+    pub fn tracking_time(&self, k: usize) -> f64 {
+        self.tracking[k]
+    }
+
+    /// The actuator limit of DOF `k` (`+inf`: none) [N m; N].
+    pub fn limit(&self, k: usize) -> f64 {
+        self.q_max[k]
     }
 
     /// The boundary of DOF `k`.
@@ -257,28 +354,39 @@ impl JointController for Ppasmc {
     ) {
         for k in 0..self.gains.len() {
             let bh = self.beta_hat[k];
-            let law = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]);
-            q[k] = law.q;
+            let (law, qk) = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]);
+            q[k] = qk;
             let g = &self.gains[k];
-            (dq_de[k], dq_dedot[k]) = g.switching.reaching_slopes(bh, g.lambda, g.k, g.epsilon, law.s);
+            (dq_de[k], dq_dedot[k]) = if self.excess[k] != 0.0 {
+                // clipped: the command no longer depends on the errors
+                (0.0, 0.0)
+            } else {
+                g.switching.reaching_slopes(bh, g.lambda, g.k, g.epsilon, law.s)
+            };
         }
     }
 
     /// The commands of `linearize` (without the slopes), then `advance(dt)`.
     fn update(&mut self, t: f64, dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
         for k in 0..self.gains.len() {
-            let law = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]);
-            q[k] = law.q;
+            q[k] = self.evaluate(k, t, e[k], e_dot[k], xr_ddot[k]).1;
         }
         self.advance(dt);
     }
 
-    /// Advances the estimates over `dt` by explicit Euler with projection.
+    /// Advances the estimates over `dt` by explicit Euler with projection; the
+    /// back-calculation, linear in `f_hat`, over `dt` exactly (`T_t (1 - exp(-dt / T_t))`
+    /// instead of `dt`), so that it is stable for any control period.
     fn advance(&mut self, dt: f64) {
         for k in 0..self.gains.len() {
-            let law = &self.last[k];
-            self.beta_hat[k] = (self.beta_hat[k] + dt * law.beta_hat_dot).clamp(self.beta_min[k], self.beta_max[k]);
-            self.f_hat[k] += dt * law.f_hat_dot;
+            self.beta_hat[k] = (self.beta_hat[k] + dt * self.beta_rate(k)).clamp(self.beta_min[k], self.beta_max[k]);
+            let mut f = self.f_hat[k] + dt * self.f_adapt_rate(k);
+            if self.excess[k] != 0.0 {
+                let tt = self.tracking[k];
+                f += tt * (-(dt / tt)).exp_m1().abs() * self.f_back_rate(k);
+            }
+            let m = self.q_max[k];
+            self.f_hat[k] = f.clamp(-m, m);
         }
     }
 
@@ -296,8 +404,8 @@ impl JointController for Ppasmc {
     fn internal_rate(&self, r: &mut [f64]) {
         let n = self.gains.len();
         for k in 0..n {
-            r[k] = self.last[k].beta_hat_dot;
-            r[n + k] = self.last[k].f_hat_dot;
+            r[k] = self.beta_rate(k);
+            r[n + k] = self.f_adapt_rate(k) + self.f_back_rate(k);
         }
     }
 
@@ -305,12 +413,17 @@ impl JointController for Ppasmc {
         let n = self.gains.len();
         for k in 0..n {
             self.beta_hat[k] = x[k].clamp(self.beta_min[k], self.beta_max[k]);
-            self.f_hat[k] = x[n + k];
+            self.f_hat[k] = x[n + k].clamp(-self.q_max[k], self.q_max[k]);
         }
     }
 
-    /// `f_hat_dot = -gamma_f C s` with `s ~ C (lambda e + e_dot)` near zero error.
+    /// `f_hat_dot = -gamma_f C s` with `s ~ C (lambda e + e_dot)` near zero error; none while
+    /// the command is clipped (it then does not depend on `f_hat`) or the adaptation is held or
+    /// projected (its rate is then 0 whatever the errors).
     fn integral_feedback(&self, k: usize) -> Option<(usize, f64, f64)> {
+        if self.excess[k] != 0.0 || (self.f_adapt_rate(k) == 0.0 && self.last[k].f_hat_dot != 0.0) {
+            return None;
+        }
         let g = &self.gains[k];
         let c = self.last[k].transformed.c;
         Some((self.gains.len() + k, -g.gamma_f * c * c * g.lambda, -g.gamma_f * c * c))
@@ -318,6 +431,17 @@ impl JointController for Ppasmc {
 
     fn set_clamp_events(&mut self, n: u64) {
         self.clamp_events = n;
+    }
+
+    /// Clips `|Q|` to `q_max` per DOF and bounds `f_hat` by it (extra entries ignored).
+    fn set_limits(&mut self, q_max: &[f64]) {
+        for (m, &l) in self.q_max.iter_mut().zip(q_max) {
+            *m = l;
+        }
+    }
+
+    fn hold_integral(&mut self, k: usize, direction: f64) {
+        self.hold[k] = direction;
     }
 
     fn sliding(&self) -> &[f64] {

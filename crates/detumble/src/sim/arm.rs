@@ -29,6 +29,9 @@ pub(crate) struct ArmControl {
     pub(crate) hold: [f64; 8],
     /// Joint-1..4 change per metre of axial adjustment (undeformable effector) [rad/m].
     pub(crate) arm_per_metre: [f64; 4],
+    /// Joint-1..4 torques per newton of palm force along the hand axis, `J^T X_h`, at the
+    /// start: their signs say which way each joint presses the hand onto the face [N m/N].
+    pub(crate) press: [f64; 4],
     /// Held commands (7 joints, x_c) [N m, N].
     pub(crate) command: [f64; 8],
     /// Current references `(x, x_dot, x_ddot)` [rad, rad/s, rad/s^2; m, m/s, m/s^2].
@@ -105,7 +108,8 @@ pub(crate) fn build_arms(
         };
         let beta_arr: [f64; 8] = std::array::from_fn(|k| beta[k]);
         let prefix = format!("control (arm {})", a + 1);
-        let controller = crate::control::build(&ctl.law, &beta, &prefix)?;
+        let mut controller = crate::control::build(&ctl.law, &beta, &prefix)?;
+        controller.set_limits(&ctl.limits.per_dof());
         let hold: [f64; 8] = std::array::from_fn(|k| q[arm.coords[k]]);
         let patch0 = target.patch(a, world_from_target0, &target.v0);
         let wrist = WristFollowing {
@@ -124,6 +128,7 @@ pub(crate) fn build_arms(
         let j = nalgebra::Matrix3x4::from_fn(|r, c| jp[(r, cols[c])]);
         let jjt = j * j.transpose() + Mat3::identity() * 1e-9;
         let dq = j.transpose() * jjt.try_inverse().unwrap_or_else(Mat3::zeros) * axis;
+        let press = j.transpose() * axis;
         arms.push(ArmControl {
             controller,
             impedance: Impedance::new(scenario.impedance),
@@ -132,6 +137,7 @@ pub(crate) fn build_arms(
             wrist,
             hold,
             arm_per_metre: [dq[0], dq[1], dq[2], dq[3]],
+            press: [press[0], press[1], press[2], press[3]],
             command: [0.0; 8],
             reference: hold.map(|x| (x, 0.0, 0.0)),
             error: [0.0; 8],

@@ -82,12 +82,14 @@ impl Forward<'_> {
         f_target
     }
 
-    /// Actuation at `x`: the arms' held commands into `tau`, drive end stops added.
+    /// Actuation at `x`: the arms' held commands, clipped to the actuator limits
+    /// (`control.limits`), into `tau`, drive end stops added.
     pub(crate) fn actuation(&mut self, x: &Stage) {
         let eff = &self.setup.robot.effector;
+        let lim = self.setup.scenario.control.limits.per_dof();
         for (arm, idx) in self.ctl.arms.iter().zip(&self.setup.robot.arms) {
             for k in 0..8 {
-                self.work.tau[idx.dofs[k]] = arm.command[k];
+                self.work.tau[idx.dofs[k]] = arm.command[k].clamp(-lim[k], lim[k]);
             }
             let (xc, xd) = (x.q[idx.coords[7]], x.v[idx.dofs[7]]);
             self.work.tau[idx.dofs[7]] += end_stop(xc, xd, eff.xc_min, eff.xc_max);
@@ -192,6 +194,7 @@ impl Forward<'_> {
         let plan = setup.scenario.effector;
         let measured_arm = setup.scenario.control.wrist_on_measured_arm;
         let external = self.ctl.external.is_some();
+        let limits = setup.scenario.control.limits.per_dof();
         let (q, v, vt) = (x.q, x.v, x.vt);
         let w = &mut *self.work;
         let wt = &w.tdata.world_from_body[0];
@@ -236,15 +239,34 @@ impl Forward<'_> {
                 let wr = arm.wrist.eval(&n, &nd, &ndd);
                 arm.reference[4..7].copy_from_slice(&wr);
             }
-            arm.reference[7] = if plan.deformable {
-                drive_reference(eff, setup.xc_schedule.eval(t), adj).0
+            let (drive, drive_floor) = if plan.deformable {
+                let (r, clamped) = drive_reference(eff, setup.xc_schedule.eval(t), adj);
+                (r, clamped && r.0 <= eff.xc_min)
             } else {
-                (plan.xc_desired, 0.0, 0.0)
+                ((plan.xc_desired, 0.0, 0.0), false)
             };
+            arm.reference[7] = drive;
+            // conditional integration: with the impedance adjustment (or the drive reference)
+            // at its retreat limit while the force is still above its reference, the force loop
+            // has lost authority, and no integral or adaptive state may press the hand harder
+            // onto the face: not the drive's, nor joints 1-4's in the direction of `J^T X_h`
+            // (`docs/control.md` §4, "Wind-up")
+            // (within 1 % of its range: the multi-stage integrators evaluate states just off it)
+            let imp = &arm.impedance;
+            let [lo, hi] = imp.params.limits;
+            let pinned = (imp.dx <= lo + 0.01 * (hi - lo) || drive_floor) && arm.force_filtered > imp.params.force_ref;
+            let on = |x: f64| if pinned { x } else { 0.0 };
+            if plan.deformable {
+                arm.controller.hold_integral(7, on(1.0));
+            }
+            for k in 0..4 {
+                let p = arm.press[k];
+                arm.controller.hold_integral(k, on(if p > 0.0 { 1.0 } else if p < 0.0 { -1.0 } else { 0.0 }));
+            }
             if let Some(p) = dynamics.as_mut() {
                 p.hand_over(&idx.dofs, arm.controller.as_mut());
             }
-            control_arm(arm, idx, q, v, t, sampled, external);
+            control_arm(arm, idx, q, v, t, sampled, external, &limits);
         }
     }
 
@@ -270,7 +292,9 @@ impl Forward<'_> {
 
 /// The control law of one arm from its references at `(q, v)`: errors, then the linearized
 /// law (`sampled = None`) or a zero-order-hold update over `dt` (none with an external
-/// controller, which writes the commands afterwards).
+/// controller, which writes the commands afterwards), its commands clipped to the actuator
+/// `limits` (a clipped command has zero slopes).
+#[allow(clippy::too_many_arguments)]
 fn control_arm(
     arm: &mut ArmControl,
     idx: &crate::robot::dual_arm::ArmIndices,
@@ -279,6 +303,7 @@ fn control_arm(
     t: f64,
     sampled: Option<f64>,
     external: bool,
+    limits: &[f64; 8],
 ) {
     let mut e = [0.0; 8];
     let mut ed = [0.0; 8];
@@ -295,6 +320,14 @@ fn control_arm(
         // an external controller writes the commands afterwards (`external_update`)
         Some(_) if external => {}
         Some(dt) => arm.controller.update(t, dt, &e, &ed, &xrdd, &mut arm.command),
+    }
+    for k in 0..8 {
+        let q = arm.command[k];
+        if q.abs() > limits[k] {
+            arm.command[k] = q.clamp(-limits[k], limits[k]);
+            arm.slope_e[k] = 0.0;
+            arm.slope_edot[k] = 0.0;
+        }
     }
 }
 

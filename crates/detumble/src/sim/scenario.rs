@@ -5,7 +5,7 @@ use crate::contact::ContactParams;
 use crate::control::config::{old_spelling, OLD_SPELLINGS};
 use crate::control::impedance::ImpedanceParams;
 use crate::control::reference::Following;
-use crate::control::{BoundaryFn, ControlLaw, Funnel, PpasmcConfig, PpasmcGains, SmcConfig, SmcGains};
+use crate::control::{ActuatorLimits, BoundaryFn, ControlLaw, Funnel, PpasmcConfig, PpasmcGains, SmcConfig, SmcGains};
 use crate::error::{num, Error, Result};
 use crate::robot::RobotParams;
 use crate::target::TargetParams;
@@ -82,6 +82,9 @@ pub struct ControlParams {
     /// The control law and its gains (`[control.law]`, tagged by `kind`; default PPASMC with
     /// Table 4's gains).
     pub law: ControlLaw,
+    /// Actuator limits of each arm (`[control.limits]`: joint torques \[N m\], drive force
+    /// \[N\]); the defaults never bind in the paper's runs (`docs/control.md`).
+    pub limits: ActuatorLimits,
 }
 
 impl Default for ControlParams {
@@ -94,6 +97,7 @@ impl Default for ControlParams {
             beta_estimate: BetaEstimate::Diagonal,
             beta_blend: None,
             law: ControlLaw::default(),
+            limits: ActuatorLimits::default(),
         }
     }
 }
@@ -109,6 +113,7 @@ struct RawControl {
     force_filter: Option<f64>,
     beta_estimate: Option<BetaEstimate>,
     beta_blend: Option<f64>,
+    limits: Option<ActuatorLimits>,
     // the old spelling
     kind: Option<ControllerKind>,
     smc_arm: Option<SmcGains>,
@@ -175,6 +180,7 @@ impl TryFrom<RawControl> for ControlParams {
             force_filter: r.force_filter.unwrap_or(d.force_filter),
             beta_estimate: r.beta_estimate.unwrap_or(d.beta_estimate),
             beta_blend: r.beta_blend,
+            limits: r.limits.unwrap_or(d.limits),
         })
     }
 }
@@ -369,6 +375,7 @@ impl Scenario {
         self.contact.validate()?;
         self.impedance.validate("impedance")?;
         self.control.law.validate("control.law")?;
+        self.control.limits.validate("control.limits")?;
         crate::files::check_run_name("name", &self.name)?;
         if self.description.chars().count() > 1000 {
             return Err(bad("description", "must be at most 1000 characters"));
