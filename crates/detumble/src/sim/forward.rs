@@ -261,7 +261,16 @@ impl Forward<'_> {
             }
             for k in 0..4 {
                 let p = arm.press[k];
-                arm.controller.hold_integral(k, on(if p > 0.0 { 1.0 } else if p < 0.0 { -1.0 } else { 0.0 }));
+                arm.controller.hold_integral(
+                    k,
+                    on(if p > 0.0 {
+                        1.0
+                    } else if p < 0.0 {
+                        -1.0
+                    } else {
+                        0.0
+                    }),
+                );
             }
             if let Some(p) = dynamics.as_mut() {
                 p.hand_over(&idx.dofs, arm.controller.as_mut());
