@@ -11,8 +11,11 @@
 # (full length) and one 60 s run per integrator (the sampled ones with the apparent-inertia
 # estimate, which zero-order-hold control needs). A BIN that knows `--timeseries` runs with
 # `--timeseries both`. Compared: timeseries.npz (deterministic: fixed zip timestamps),
-# timeseries.csv and contacts.csv where written, and summary.json without its wall-clock, version and folder fields. Exit status 0 when every file
-# is identical, 1 otherwise (the differing files are listed).
+# timeseries.csv and contacts.csv where written, and summary.json without its wall-clock,
+# version and folder fields. A CSV whose every row starts with the reference's row (channels
+# appended) or a summary that keeps every reference value (fields added) is reported as
+# `extends` (tools/compare_extends.py), which passes. Exit status 0 when every file is the same
+# or extends, 1 otherwise (the differing files are listed).
 set -euo pipefail
 
 mode=${1:?usage: compare_outputs.sh record|check|rev DIR|REV [BIN]}
@@ -74,12 +77,20 @@ compare() { # REF NEW
     local a="$ref/$name/$name" b="$new/$name/$name"
     for f in timeseries.npz timeseries.csv contacts.csv; do
       if [[ -f "$a/$f" || -f "$b/$f" ]]; then
-        if cmp -s "$a/$f" "$b/$f"; then echo "same    $name/$f"; else echo "DIFFERS $name/$f"; bad=1; fi
+        if cmp -s "$a/$f" "$b/$f"; then
+          echo "same    $name/$f"
+        elif [[ $f == *.csv && -f "$a/$f" && -f "$b/$f" ]] && python3 "$root/tools/compare_extends.py" "$a/$f" "$b/$f"; then
+          echo "extends $name/$f (every row starts with the reference's: channels appended)"
+        else
+          echo "DIFFERS $name/$f"; bad=1
+        fi
       fi
     done
     if [[ -f "$a/summary.json" && -f "$b/summary.json" ]]; then
       if diff -q <(strip_json "$a/summary.json") <(strip_json "$b/summary.json") >/dev/null; then
         echo "same    $name/summary.json"
+      elif python3 "$root/tools/compare_extends.py" "$a/summary.json" "$b/summary.json"; then
+        echo "extends $name/summary.json (every reference value equal: keys added)"
       else
         echo "DIFFERS $name/summary.json"; bad=1
       fi

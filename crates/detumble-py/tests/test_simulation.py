@@ -113,11 +113,22 @@ def test_divergence_raises_with_location():
 
 
 def test_a_huge_command_diverges_the_dynamics():
-    sc = short(sampled=True)
+    # the actuator limits (control.limits) clip any command; lifted to the largest a scenario
+    # takes (1e12), the command reaches the plant at 1e12 N m
+    sc = (short(sampled=True).set("control.limits.joint_torque", [1e12] * 7)
+          .set("control.limits.drive_force", 1e12))
     sim = detumble.Simulation(sc, controller=lambda t, obs: np.full((2, 8), 1e308))
     with pytest.raises(DivergenceError) as e:
         sim.advance_to(1.0)
     assert e.value.quantity in ("robot.q", "robot.v", "target.q", "target.v", "mass_matrix")
+
+
+def test_the_actuator_limits_clip_a_huge_command():
+    # the default limits hold the same command to the drives' torques: no divergence in 0.2 s
+    sim = detumble.Simulation(short(sampled=True), controller=lambda t, obs: np.full((2, 8), 1e308))
+    sim.advance_to(0.2)
+    st = sim.state()
+    assert np.all(np.isfinite(st["robot_q"])) and np.all(np.isfinite(st["robot_v"]))
 
 
 def test_docstrings_carry_units():

@@ -143,12 +143,13 @@ fn a_case_alone_gives_its_row_of_the_sweep() {
 #[test]
 fn failures_are_rows_and_the_sweep_goes_on() {
     // cases 2 and 3 cannot be placed (a 50 m standoff is out of reach): error rows; case 1 diverges
-    // (zero-order-hold control with the mass-matrix-diagonal estimate is unstable at 1 ms);
+    // (zero-order-hold control with the mass-matrix-diagonal estimate is unstable at 1 ms, once
+    // the actuator limits, which would hold it, are lifted to the largest a scenario takes);
     // case 0 runs
     let spec = r#"
 name = "failing"
 base = "sim2_ppasmc"
-set = ["duration=0.5", "record_dt=0.01"]
+set = ["duration=0.5", "record_dt=0.01", "control.limits.joint_torque=[1e12, 1e12, 1e12, 1e12, 1e12, 1e12, 1e12]", "control.limits.drive_force=1e12"]
 [[axis]]
 path = "effector.standoff"
 values = [0.0, 50.0]

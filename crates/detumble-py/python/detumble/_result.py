@@ -30,7 +30,8 @@ class RunResult:
         units: ``{channel: unit}``, e.g. ``units["omega_y"] == "deg/s"``.
         summary: the metrics (paper Table 5 and more) as a dict, the ``summary`` of the CLI's
             ``summary.json``; NaN where the CLI writes null.
-        status: ``"duration"``, ``"detumbled"`` or ``"diverged"``.
+        status: ``"duration"``, ``"detumbled"``, ``"released"`` (the supervisor let go) or
+            ``"diverged"``.
         error: the divergence message, or None.
         wall_time: wall-clock time of the simulation [s].
         simulated_time: simulated time reached [s].

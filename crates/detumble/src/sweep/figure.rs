@@ -61,7 +61,8 @@ impl FigureColumn {
 pub fn binned_means(points: &[(f64, f64)], bins: usize) -> Vec<(f64, f64)> {
     let xs = points.iter().map(|p| p.0).filter(|x| x.is_finite());
     let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    if !(lo <= hi) || bins == 0 {
+    // no finite x leaves lo = inf > hi = -inf (NaN is filtered out above)
+    if lo > hi || bins == 0 {
         return Vec::new();
     }
     let width = (hi - lo) / bins as f64;
