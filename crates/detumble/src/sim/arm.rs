@@ -29,9 +29,9 @@ pub(crate) struct ArmControl {
     pub(crate) hold: [f64; 8],
     /// Joint-1..4 change per metre of axial adjustment (undeformable effector) [rad/m].
     pub(crate) arm_per_metre: [f64; 4],
-    /// Joint-1..4 torques per newton of palm force along the hand axis, `J^T X_h`, at the
-    /// start: their signs say which way each joint presses the hand onto the face [N m/N].
-    pub(crate) press: [f64; 4],
+    /// Signs (+1, -1, or 0) of joints 1-4's torques per newton of palm force along the hand
+    /// axis, `J^T X_h`, at the start: which way each joint presses the hand onto the face [-].
+    pub(crate) press_sign: [f64; 4],
     /// Held commands (7 joints, x_c) [N m, N].
     pub(crate) command: [f64; 8],
     /// Current references `(x, x_dot, x_ddot)` [rad, rad/s, rad/s^2; m, m/s, m/s^2].
@@ -137,7 +137,7 @@ pub(crate) fn build_arms(
             wrist,
             hold,
             arm_per_metre: [dq[0], dq[1], dq[2], dq[3]],
-            press: [press[0], press[1], press[2], press[3]],
+            press_sign: [0, 1, 2, 3].map(|k| sign(press[k])),
             command: [0.0; 8],
             reference: hold.map(|x| (x, 0.0, 0.0)),
             error: [0.0; 8],
@@ -170,4 +170,15 @@ fn wrist_axis_signs(model: &crate::model::Model, arm: &ArmIndices) -> Result<[f6
         out[k] = s.signum();
     }
     Ok(out)
+}
+
+/// +1, -1, or 0 for zero (`f64::signum` gives +1 for 0).
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }

@@ -270,17 +270,7 @@ impl Forward<'_> {
                 arm.controller.hold_integral(7, on(1.0));
             }
             for k in 0..4 {
-                let p = arm.press[k];
-                arm.controller.hold_integral(
-                    k,
-                    on(if p > 0.0 {
-                        1.0
-                    } else if p < 0.0 {
-                        -1.0
-                    } else {
-                        0.0
-                    }),
-                );
+                arm.controller.hold_integral(k, on(arm.press_sign[k]));
             }
             if let Some(p) = dynamics.as_mut() {
                 p.hand_over(&idx.dofs, arm.controller.as_mut());
