@@ -19,10 +19,17 @@ pub enum Column<'a> {
 
 impl Column<'_> {
     /// The `.npy` file of the column: header and little-endian data.
+    #[cfg(test)]
     fn npy(&self) -> Vec<u8> {
+        self.npy_every(1)
+    }
+
+    /// The `.npy` file of every `every`-th value of the column (the first included).
+    fn npy_every(&self, every: usize) -> Vec<u8> {
+        let every = every.max(1);
         let (descr, n, width) = match self {
-            Column::F64(v) => ("<f8", v.len(), 8),
-            Column::F32(v) => ("<f4", v.len(), 4),
+            Column::F64(v) => ("<f8", v.len().div_ceil(every), 8),
+            Column::F32(v) => ("<f4", v.len().div_ceil(every), 4),
         };
         let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({n},), }}");
         // magic (6) + version (2) + header length (2) + header, padded to a multiple of 64, '\n' last
@@ -36,8 +43,8 @@ impl Column<'_> {
         out.extend_from_slice(&(header.len() as u16).to_le_bytes());
         out.extend_from_slice(header.as_bytes());
         match self {
-            Column::F64(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            Column::F32(v) => v.iter().for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes())),
+            Column::F64(v) => v.iter().step_by(every).for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Column::F32(v) => v.iter().step_by(every).for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes())),
         }
         out
     }
@@ -49,11 +56,17 @@ const DOS_DATE: u16 = (1 << 5) | 1;
 /// The bytes of an `.npz` archive of `columns` (`name` -> member `name.npy`), deflated at
 /// `level` (0-10; 0 stores) or an error naming `what` when a member exceeds the zip's 4 GiB.
 pub fn to_bytes(columns: &[(&str, Column)], level: u8, what: &Path) -> Result<Vec<u8>> {
+    to_bytes_every(columns, 1, level, what)
+}
+
+/// [`to_bytes`] of every `every`-th row (the first included), thinned one column at a time
+/// (no copy of the whole table).
+pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what: &Path) -> Result<Vec<u8>> {
     let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
     let mut out = Vec::new();
     let mut central = Vec::new();
     for (name, col) in columns {
-        let npy = col.npy();
+        let npy = col.npy_every(every);
         let crc = crc32fast::hash(&npy);
         let (method, data) =
             if level == 0 { (0u16, npy.clone()) } else { (8u16, miniz_oxide::deflate::compress_to_vec(&npy, level)) };
@@ -213,6 +226,11 @@ mod tests {
                 assert_eq!(*x, *y as f32 as f64);
             }
         }
+        // thinned: the first row and every 3rd after it (1000 rows -> 334)
+        let bytes = to_bytes_every(&[("a", Column::F64(&a))], 3, 1, Path::new("x")).unwrap();
+        let back = parse(&bytes).unwrap();
+        assert_eq!(back[0].1, a.iter().step_by(3).copied().collect::<Vec<_>>());
+        assert_eq!(back[0].1.len(), 334);
     }
 
     #[test]

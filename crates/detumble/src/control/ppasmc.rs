@@ -176,6 +176,10 @@ pub struct Ppasmc {
     excess: Vec<f64>,
     /// Conditional-integration hold per DOF (+1: `f_hat` may not raise `Q`, -1: may not lower it, 0: free).
     hold: Vec<f64>,
+    /// Per DOF: the first DOF with an identical boundary (their values are computed once per time).
+    boundary_group: Vec<usize>,
+    /// The last boundary value: `(t [s], group, (alpha, alpha_dot, alpha_ddot))`.
+    alpha_cache: (f64, usize, (f64, f64, f64)),
 }
 
 impl Ppasmc {
@@ -225,7 +229,6 @@ impl Ppasmc {
         let beta_max = beta0.iter().zip(&gains).map(|(b, g)| b * g.beta_range[1]).collect();
         Ok(Ppasmc {
             gains,
-            boundaries,
             funnel,
             beta_min,
             beta_max,
@@ -238,6 +241,9 @@ impl Ppasmc {
             tracking,
             excess: vec![0.0; n],
             hold: vec![0.0; n],
+            boundary_group: (0..n).map(|k| (0..=k).find(|&j| boundaries[j] == boundaries[k]).unwrap_or(k)).collect(),
+            alpha_cache: (f64::NAN, 0, (0.0, 0.0, 0.0)),
+            boundaries,
         })
     }
 
@@ -264,7 +270,15 @@ impl Ppasmc {
     /// actuator limit; returns the evaluation and the saturated command.
     #[inline]
     fn evaluate(&mut self, k: usize, t: f64, e: f64, e_dot: f64, xr_ddot: f64) -> (PpasmcLaw, f64) {
-        let alpha = self.boundaries[k].eval(t);
+        // DOFs with the same boundary share its value at `t` (same bits as evaluating it again)
+        let group = self.boundary_group[k];
+        let alpha = if self.alpha_cache.0 == t && self.alpha_cache.1 == group {
+            self.alpha_cache.2
+        } else {
+            let a = self.boundaries[k].eval(t);
+            self.alpha_cache = (t, group, a);
+            a
+        };
         let law = ppasmc_law(&self.gains[k], &self.funnel, alpha, e, e_dot, xr_ddot, self.beta_hat[k], self.f_hat[k]);
         if law.transformed.clamped {
             self.clamp_events += 1;

@@ -2,7 +2,7 @@
 //! joints, and the wrist (spherical-joint) reference that makes the effector follow the coning
 //! contact face.
 
-use super::jet::{constant_mat, matmul, minimal_rotation, Jet, JetVec3};
+use super::jet::{matmul_const, minimal_rotation, transpose_mul_entry, Jet, JetVec3};
 use crate::math::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -102,7 +102,7 @@ impl WristFollowing {
         let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));
         let j0: JetVec3 = std::array::from_fn(|k| Jet::constant(self.n0[k]));
         let s = minimal_rotation(&j0, &jn);
-        let r = matmul(&s, &constant_mat(&self.world_from_hand0));
+        let r = matmul_const(&s, &self.world_from_hand0);
         let val = |f: fn(&Jet) -> f64, m: &[[Jet; 3]; 3]| -> JetMat3Values {
             std::array::from_fn(|i| std::array::from_fn(|j| f(&m[i][j])))
         };
@@ -161,13 +161,15 @@ impl WristFollowing {
         let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));
         let j0: JetVec3 = std::array::from_fn(|k| Jet::constant(self.n0[k]));
         let s = minimal_rotation(&j0, &jn);
-        let r_des = matmul(&s, &constant_mat(&self.world_from_hand0));
-        let r_rel = matmul(&constant_mat(&self.world_from_link4.transpose()), &r_des);
+        // R_rel = world_from_link4^T R_des, only the five entries the angles need
+        let r_des = matmul_const(&s, &self.world_from_hand0);
+        let l4 = &self.world_from_link4;
+        let r_rel = |i: usize, j: usize| transpose_mul_entry(l4, &r_des, i, j);
         // R = Rx(a) Ry(b) Rz(c): R02 = sin b, R12 = -sin a cos b, R22 = cos a cos b,
         // R01 = -cos b sin c, R00 = cos b cos c
-        let b = r_rel[0][2].asin();
-        let a = Jet::atan2(-r_rel[1][2], r_rel[2][2]);
-        let c = Jet::atan2(-r_rel[0][1], r_rel[0][0]);
+        let b = r_rel(0, 2).asin();
+        let a = Jet::atan2(-r_rel(1, 2), r_rel(2, 2));
+        let c = Jet::atan2(-r_rel(0, 1), r_rel(0, 0));
         // keep the branch nearest the initial angles (atan2 wraps at pi)
         let unwrap = |j: Jet, q0: f64| {
             let k = ((q0 - j.v) / std::f64::consts::TAU).round();

@@ -37,7 +37,7 @@ pub fn aba<'d>(
         let inertia = &body.inertia;
         data.ia[i] = inertia.to_matrix();
         let mut pa = vi.cross_force(&inertia.mul_motion(&vi));
-        if let Some(fe) = f_ext {
+        if let Some(fe) = f_ext.filter(|fe| fe[i] != Force::ZERO) {
             pa -= wfb.act_inv_force(&fe[i]);
         }
         data.pa[i] = pa;

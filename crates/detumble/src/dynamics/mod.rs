@@ -19,6 +19,7 @@ pub mod crba;
 pub mod cholesky;
 pub mod forward;
 pub mod aba;
+pub mod free_body;
 pub mod jacobian;
 pub mod momentum;
 pub mod reduced;
@@ -28,9 +29,13 @@ pub use aba::aba;
 pub use crba::crba;
 pub use data::Data;
 pub use forward::forward_dynamics_crba;
+pub use free_body::FreeBody;
 pub use jacobian::{body_jacobian, point_jacobian, Frame};
 pub use kinematics::forward_kinematics;
 pub use momentum::{center_of_mass, kinetic_energy, momentum};
-pub use reduced::{reduced_dynamics, reduced_dynamics_on_kinematics, reduced_forward_dynamics};
+pub use reduced::{
+    reduced_dynamics, reduced_dynamics_on_kinematics, reduced_forward_dynamics, reduced_inverse_dynamics_on_kinematics,
+    reduced_mass_matrix_on_kinematics,
+};
 pub use rk4::Rk4;
 pub use rnea::{rnea, rnea_on_kinematics};

@@ -58,6 +58,35 @@ pub fn reduced_dynamics_on_kinematics(
     red.reduce_matrix(q_r, &data.mass_matrix, &mut data.mass_matrix_r);
 }
 
+/// Reduced inverse dynamics `tau_r = M_r a_r + h_r` (generalized forces, reduced coordinates
+/// [N m or N]) into `out`, on kinematics already in `data` for the expanded state, with one
+/// RNEA and no mass matrix (`G^T RNEA(q, G v_r, G a_r + gamma, f_ext)`). Writes `data.v_tree`,
+/// `data.a_tree` and RNEA's fields.
+pub fn reduced_inverse_dynamics_on_kinematics(
+    model: &Model,
+    data: &mut Data,
+    q_r: &[f64],
+    v_r: &[f64],
+    a_r: &[f64],
+    f_ext: Option<&[Force]>,
+    out: &mut [f64],
+) {
+    let red = model.reduction();
+    red.expand_v(q_r, v_r, data.v_tree.as_mut_slice());
+    red.expand_a(q_r, v_r, a_r, data.a_tree.as_mut_slice());
+    let (v, g) = (std::mem::take(&mut data.v_tree), std::mem::take(&mut data.a_tree));
+    super::rnea::rnea_on_kinematics(model, data, v.as_slice(), g.as_slice(), f_ext);
+    (data.v_tree, data.a_tree) = (v, g);
+    red.reduce_force(q_r, data.tau.as_slice(), out);
+}
+
+/// The reduced mass matrix `M_r = G^T M G` alone into `data.mass_matrix_r`, on the placements
+/// already in `data.world_from_body` (from kinematics at `q = g(q_r)`).
+pub fn reduced_mass_matrix_on_kinematics(model: &Model, data: &mut Data, q_r: &[f64]) {
+    crba_from_placements(model, data);
+    model.reduction().reduce_matrix(q_r, &data.mass_matrix, &mut data.mass_matrix_r);
+}
+
 /// Reduced accelerations from `M_r a_r = tau_r - h_r`, into `data.ddq_r`.
 pub fn reduced_forward_dynamics<'d>(
     model: &Model,

@@ -59,7 +59,8 @@ pub fn rnea_on_kinematics<'d>(
         data.a[i] = ai;
         let inertia = &body.inertia;
         let mut fi = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
-        if let Some(fe) = f_ext {
+        // (most bodies carry no external force: skip the transform for those)
+        if let Some(fe) = f_ext.filter(|fe| fe[i] != Force::ZERO) {
             fi -= data.world_from_body[i].act_inv_force(&fe[i]);
         }
         data.f[i] = fi;

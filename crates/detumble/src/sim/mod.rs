@@ -113,6 +113,8 @@ pub(crate) struct Setup {
     pub(crate) xc_schedule: Quintic,
     /// The base's station keeping, when the scenario holds the base.
     pub(crate) base_hold: Option<BaseHold>,
+    /// The target's Newton-Euler constants (its model is one free body).
+    pub(crate) target_body: Option<crate::dynamics::FreeBody>,
 }
 
 /// The state carried from one plant step to the next (the arms' control state aside).
@@ -246,7 +248,7 @@ impl Simulation {
         let plan = scenario.effector;
         let xc_schedule =
             Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
-        let integrator = Integrator::new(scenario.integrator, nq, nv, &arms);
+        let integrator = Integrator::new(scenario.integrator, nq, nv, &arms, scenario.mass_matrix_refresh as usize);
         let contacts = || Contacts { records: vec![ContactRecord::default(); n_tips], wrench: Force::ZERO };
         let supervisor = supervisor::Supervisor::new(
             scenario.supervisor,
@@ -279,7 +281,17 @@ impl Simulation {
             ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics, release: None },
             integrator,
             supervisor,
-            setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
+            setup: Setup {
+                target_body: crate::dynamics::FreeBody::of(&target.model),
+                scenario,
+                robot,
+                target,
+                contact,
+                control_every,
+                record_every,
+                xc_schedule,
+                base_hold,
+            },
         })
     }
 

@@ -270,22 +270,13 @@ impl Recorder {
     /// `manifest.json`. Allocates (call it after the run).
     pub fn write_npz(&self, path: &std::path::Path, every: usize) -> Result<()> {
         use crate::npz::Column;
-        let every = every.max(1);
-        let thinned: Vec<Vec<f64>> = if every == 1 {
-            Vec::new()
-        } else {
-            self.columns.iter().map(|c| c.iter().step_by(every).copied().collect()).collect()
-        };
         let columns: Vec<(&str, Column)> = self
             .channels
             .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                let v = if every == 1 { &self.columns[k] } else { &thinned[k] };
-                (c.name.as_str(), if c.stored_f64 { Column::F64(v) } else { Column::F32(v) })
-            })
+            .zip(&self.columns)
+            .map(|(c, v)| (c.name.as_str(), if c.stored_f64 { Column::F64(v) } else { Column::F32(v) }))
             .collect();
-        let bytes = crate::npz::to_bytes(&columns, NPZ_LEVEL, path)?;
+        let bytes = crate::npz::to_bytes_every(&columns, every, NPZ_LEVEL, path)?;
         let (dir, file) = match (path.parent(), path.file_name().and_then(|f| f.to_str())) {
             (Some(d), Some(f)) => (d, f),
             _ => return Err(crate::files::io_error(path, "not a file path")),

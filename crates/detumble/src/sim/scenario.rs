@@ -262,6 +262,10 @@ pub struct Scenario {
     pub integrator: IntegratorKind,
     /// Recording interval \[s\] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
     pub record_dt: f64,
+    /// `bdf2`: steps between fresh mass matrices in the iteration matrix `W` (default 20; 1:
+    /// every step). The step's right-hand side always uses the exact dynamics; a W-method stays
+    /// second order with an approximate `W` (`docs/control.md` §7).
+    pub mass_matrix_refresh: u32,
     /// Stop early once the target's |omega| falls below this [deg/s] (none by default).
     pub stop_omega_deg: Option<f64>,
     /// The robot.
@@ -292,6 +296,7 @@ impl Default for Scenario {
             dt: 1e-3,
             integrator: IntegratorKind::Bdf2,
             record_dt: 0.01,
+            mass_matrix_refresh: 20,
             stop_omega_deg: None,
             robot: RobotParams::default(),
             target: TargetParams::default(),
@@ -349,6 +354,12 @@ impl Scenario {
             return Err(bad(
                 "record_dt",
                 format!("must be a multiple of {what} = {period} s, got {} s", self.record_dt),
+            ));
+        }
+        if !(1..=1_000_000).contains(&self.mass_matrix_refresh) {
+            return Err(bad(
+                "mass_matrix_refresh",
+                format!("must be between 1 and 1000000 steps, got {}", self.mass_matrix_refresh),
             ));
         }
         if let Some(w) = self.stop_omega_deg {

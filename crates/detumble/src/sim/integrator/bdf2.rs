@@ -11,7 +11,7 @@ use super::super::forward::Stage;
 use super::rosenbrock2::{History, Rosenbrock2};
 use super::w_stage::per_arm;
 use super::{integrate_reduced, integrate_reduced_in_place, Parts};
-use crate::dynamics::reduced_dynamics_on_kinematics;
+use crate::dynamics::{reduced_inverse_dynamics_on_kinematics, reduced_mass_matrix_on_kinematics};
 use crate::model::Joint;
 use crate::sim::SimError;
 
@@ -29,11 +29,17 @@ pub(crate) struct Bdf2 {
     observed: bool,
     /// Clamp-event counters before that evaluation.
     clamp_counts: [u64; 2],
+    /// Steps between fresh mass matrices in `W`.
+    refresh: usize,
 }
 
+/// Relative change of a slope term on `W`'s diagonal that makes a new factor.
+const SLOPE_TOL: f64 = 0.1;
+
 impl Bdf2 {
-    /// Buffers for `nq`, `nv` reduced coordinates and the arms' internal states.
-    pub(crate) fn new(nq: usize, nv: usize, arms: &[ArmControl]) -> Self {
+    /// Buffers for `nq`, `nv` reduced coordinates and the arms' internal states; a fresh mass
+    /// matrix in `W` every `refresh` steps.
+    pub(crate) fn new(nq: usize, nv: usize, arms: &[ArmControl], refresh: usize) -> Self {
         Bdf2 {
             ros: Rosenbrock2::new(nq, nv, arms),
             hist: History::new(nv, arms),
@@ -42,6 +48,7 @@ impl Bdf2 {
             starting: true,
             observed: false,
             clamp_counts: [0; 2],
+            refresh: refresh.max(1),
         }
     }
 
@@ -124,23 +131,38 @@ impl Bdf2 {
         r.w.gather_slopes(&p.fwd.ctl.arms, &setup.robot.arms);
         {
             let wk = &mut *p.fwd.work;
-            reduced_dynamics_on_kinematics(model, &mut wk.rdata, &r.xq, &r.xv, Some(&wk.f_robot));
-            r.w.factor_w(&wk.rdata.mass_matrix_r, c, t + h, tree)?;
+            // the right-hand side with one RNEA and no mass matrix:
+            // c (tau - M_r w - h_r) = c (tau - h_r) - 2/3 M_r (v_n - v_n-1), w = (v_n - v_n-1) / c
+            let s = &*p.plant;
+            for d in 0..nv {
+                r.scratch_nv[d] = 2.0 / 3.0 * (s.v[d] - hs.v_prev[d]) / c;
+            }
+            reduced_inverse_dynamics_on_kinematics(
+                model,
+                &mut wk.rdata,
+                &r.xq,
+                &r.xv,
+                &r.scratch_nv,
+                Some(&wk.f_robot),
+                &mut r.kv[0],
+            );
+            // W: a fresh mass matrix every `refresh` steps, refactored in between only when
+            // the controllers' slopes moved (a W-method is second order with any bounded
+            // approximation of W, `docs/control.md` §7)
+            if r.w.m_age >= self.refresh {
+                reduced_mass_matrix_on_kinematics(model, &mut wk.rdata, &r.xq);
+                r.w.factor_w(&wk.rdata.mass_matrix_r, c, t + h, tree)?;
+            } else if !r.w.fits(c, SLOPE_TOL) {
+                r.w.refactor(c, t + h, tree)?;
+            }
+            r.w.m_age += 1;
             // D = y_n+1 - y^: r_q = -2/3 (u_n - u_n-1) + c v^ (tangent at y_n: u_n = 0,
             // u_n-1 = -dq_prev) in kv[1], M r_v = -2/3 M (v_n - v_n-1) + c (tau - h) in kv[0],
             // r_z = -2/3 (z_n - z_n-1) + c z_dot^
-            let s = &*p.plant;
             for d in 0..nv {
                 r.kv[1][d] = -2.0 / 3.0 * hs.dq_prev[d] + c * r.xv[d];
-                r.scratch_nv[d] = s.v[d] - hs.v_prev[d];
-            }
-            for i in 0..nv {
-                let mut m_dv = 0.0;
-                for j in 0..nv {
-                    m_dv += wk.rdata.mass_matrix_r[(i, j)] * r.scratch_nv[j];
-                }
-                r.kv[0][i] = -2.0 / 3.0 * m_dv + c * (wk.tau[i] - wk.rdata.bias_r[i]);
-                r.w.z_rhs[i] = r.w.z_index[i]
+                r.kv[0][d] = c * (wk.tau[d] - r.kv[0][d]);
+                r.w.z_rhs[d] = r.w.z_index[d]
                     .map_or(0.0, |(a, k)| -2.0 / 3.0 * (self.x_now[a][k] - hs.x_prev[a][k]) + c * r.w.rate1[a][k]);
             }
         }

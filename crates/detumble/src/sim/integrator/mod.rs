@@ -42,12 +42,13 @@ pub(crate) enum Integrator {
     /// The Rosenbrock-W method ROS2, continuous control.
     Rosenbrock2(rosenbrock2::Rosenbrock2),
     /// Linearly implicit BDF2 (ROS2 at start-up and after contact events), continuous control.
-    Bdf2(bdf2::Bdf2),
+    Bdf2(Box<bdf2::Bdf2>),
 }
 
 impl Integrator {
-    /// The integrator `kind` sized for `nq`, `nv` reduced coordinates and the arms' internal states.
-    pub(crate) fn new(kind: IntegratorKind, nq: usize, nv: usize, arms: &[ArmControl]) -> Self {
+    /// The integrator `kind` sized for `nq`, `nv` reduced coordinates and the arms' internal
+    /// states (`refresh`: BDF2's steps between fresh mass matrices in `W`).
+    pub(crate) fn new(kind: IntegratorKind, nq: usize, nv: usize, arms: &[ArmControl], refresh: usize) -> Self {
         match kind {
             IntegratorKind::SemiImplicitEuler => Integrator::Euler(euler::Euler::new(nq, nv)),
             IntegratorKind::Rk4 => Integrator::Rk4(rk4::Rk4::new(nq, nv)),
@@ -55,7 +56,7 @@ impl Integrator {
                 Integrator::LinearlyImplicit(linearly_implicit::LinearlyImplicit::new(nv))
             }
             IntegratorKind::Rosenbrock2 => Integrator::Rosenbrock2(rosenbrock2::Rosenbrock2::new(nq, nv, arms)),
-            IntegratorKind::Bdf2 => Integrator::Bdf2(bdf2::Bdf2::new(nq, nv, arms)),
+            IntegratorKind::Bdf2 => Integrator::Bdf2(Box::new(bdf2::Bdf2::new(nq, nv, arms, refresh))),
         }
     }
 

@@ -13,6 +13,15 @@ use nalgebra::DMatrix;
 pub(crate) struct WStage {
     /// The factor of `W`.
     w_factor: DMatrix<f64>,
+    /// The reduced mass matrix in the factor (it may be some steps old: a W-method only needs
+    /// an approximate `W`).
+    m_w: DMatrix<f64>,
+    /// Per DOF: the slope terms `c D + c^2 (K + b_z + c a_z)` in the factor.
+    diag_w: Vec<f64>,
+    /// The coefficient `c` of the factor [s] (NaN before the first).
+    c_w: f64,
+    /// Steps since `m_w` was computed.
+    pub(crate) m_age: usize,
     /// Per DOF: `K = dQ/de` [N m/rad; N/m].
     slope_k: Vec<f64>,
     /// Per DOF: `D = dQ/de_dot` [N m s/rad; N s/m].
@@ -45,6 +54,10 @@ impl WStage {
     pub(crate) fn new(nv: usize, arms: &[ArmControl]) -> Self {
         WStage {
             w_factor: DMatrix::zeros(nv, nv),
+            m_w: DMatrix::zeros(nv, nv),
+            diag_w: vec![0.0; nv],
+            c_w: f64::NAN,
+            m_age: 0,
             slope_k: vec![0.0; nv],
             slope_d: vec![0.0; nv],
             slope_za: vec![0.0; nv],
@@ -84,15 +97,42 @@ impl WStage {
         }
     }
 
-    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)` (`m`: the reduced mass matrix; `t`: the
-    /// time for errors [s]).
+    /// The slope terms of DOF `d` on `W`'s diagonal for coefficient `c` [s].
+    fn diag_term(&self, d: usize, c: f64) -> f64 {
+        let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
+        c * self.slope_d[d] + c * c * (self.slope_k[d] + zb + c * za)
+    }
+
+    /// Factors `W = M + c D + c^2 (K + b_z + c a_z)` (`m`: the reduced mass matrix, kept for
+    /// [`Self::refactor`]; `t`: the time for errors [s]).
     pub(crate) fn factor_w(&mut self, m: &DMatrix<f64>, c: f64, t: f64, tree: &DofTree) -> Result<(), SimError> {
-        self.w_factor.copy_from(m);
+        self.m_w.copy_from(m);
+        self.m_age = 0;
+        self.refactor(c, t, tree)
+    }
+
+    /// Factors `W` again from the kept mass matrix with the present slopes and coefficient `c`.
+    pub(crate) fn refactor(&mut self, c: f64, t: f64, tree: &DofTree) -> Result<(), SimError> {
+        self.w_factor.copy_from(&self.m_w);
         for d in 0..self.slope_k.len() {
-            let (za, zb) = (self.slope_za[d], self.slope_zb[d]);
-            self.w_factor[(d, d)] += c * self.slope_d[d] + c * c * (self.slope_k[d] + zb + c * za);
+            self.diag_w[d] = self.diag_term(d, c);
+            self.w_factor[(d, d)] += self.diag_w[d];
         }
-        ltdl_in_place(&mut self.w_factor, tree).map_err(|source| SimError::Dynamics { t, source })
+        self.c_w = c;
+        ltdl_in_place(&mut self.w_factor, tree).map_err(|source| {
+            self.c_w = f64::NAN;
+            SimError::Dynamics { t, source }
+        })
+    }
+
+    /// Whether the factor was made with coefficient `c` and its slope terms are within `tol`
+    /// (relative to that diagonal entry of `W`) of the present slopes'.
+    pub(crate) fn fits(&self, c: f64, tol: f64) -> bool {
+        self.c_w == c
+            && (0..self.diag_w.len()).all(|d| {
+                let now = self.diag_term(d, c);
+                (now - self.diag_w[d]).abs() <= tol * (self.m_w[(d, d)] + self.diag_w[d]).abs()
+            })
     }
 
     /// One stage of the linear system with coefficient `c`. On entry `kv` holds `M r_v`, `kq`
