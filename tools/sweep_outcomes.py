@@ -13,7 +13,8 @@ Every case is put in one class:
   funnel clamps    ran to its duration in contact, with PPASMC funnel clamp events
   still braking    ran to its duration in regular contact, not yet below the stop rate
 The classes are checked in this order, so a case that lost contact and clamped counts as lost
-contact. Needs the columns status, simulated_time, and, when kept, contact_duty[k] and
+contact. The column "regular grip" counts detumbled and still braking: the cases that ended
+without a release, a divergence, a loss of contact or funnel clamps. Needs the columns status, simulated_time, and, when kept, contact_duty[k] and
 clamp_events[k].
 """
 import argparse
@@ -65,7 +66,7 @@ def main():
     groups = {}
     for r in rows:
         groups.setdefault(r[args.by] if args.by else "all", []).append(r)
-    head = [args.by or "cases", "n"] + CLASSES + ["time to stop, median [s]", "p90 [s]"]
+    head = [args.by or "cases", "n"] + CLASSES + ["regular grip", "time to stop, median [s]", "p90 [s]"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for key, rs in groups.items():
@@ -75,7 +76,9 @@ def main():
         stops = sorted(number(r, "simulated_time") for r in rs if r["status"] == "detumbled")
         med = f"{statistics.median(stops):.0f}" if stops else "-"
         p90 = f"{stops[min(len(stops) - 1, int(0.9 * len(stops)))]:.0f}" if stops else "-"
-        cells = [key, str(len(rs))] + [f"{counts[c]} ({100 * counts[c] / len(rs):.0f} %)" for c in CLASSES] + [med, p90]
+        share = lambda k: f"{k} ({100 * k / len(rs):.0f} %)"
+        regular = counts["detumbled"] + counts["still braking"]
+        cells = [key, str(len(rs))] + [share(counts[c]) for c in CLASSES] + [share(regular), med, p90]
         print("| " + " | ".join(cells) + " |")
 
 

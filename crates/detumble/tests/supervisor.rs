@@ -104,6 +104,49 @@ fn drift_trigger_fires_on_a_tiny_distance() {
 }
 
 #[test]
+fn actuator_trigger_fires_when_the_limits_are_too_small_to_hold_the_arm() {
+    // 0.05 N m on every joint and 0.05 N on the drive: the commands that hold the approach
+    // (e.g. ~42 N m on joint 1 at t = 0) sit at the limits from the start, so the trigger fires
+    // at 0.5 s, before any contact; with the default limits the paper's first 15 s never
+    // saturate (`normal_force_trigger_fires_on_a_tiny_multiple_and_releases` runs them)
+    let (stop, sim, rec) = run(short(
+        10.0,
+        &["control.limits.joint_torque=[0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]", "control.limits.drive_force=0.05"],
+    ));
+    match stop {
+        StopReason::Released { reason: Trigger::ActuatorLimit { arm: 1, dof }, t, .. } => {
+            assert!((1..=8).contains(&dof), "{stop:?}");
+            assert!((t - 0.5).abs() < 0.01, "fired at {t} s, expected 0.5 s after the start");
+            released_and_separated(stop, &sim, &rec, Trigger::ActuatorLimit { arm: 1, dof });
+        }
+        other => panic!("expected an actuator release of arm 1, got {other:?}"),
+    }
+}
+
+#[test]
+fn actuator_saturation_is_watched_from_the_start_and_a_break_restarts_it() {
+    let mut s = Supervisor::new(SupervisorParams::default(), 0.4, [-0.1, 0.1], [0.05, 0.35]);
+    let sat = |t: f64, on: bool| Inputs {
+        touching: false,
+        saturated: [if on { Some(1) } else { None }, None],
+        ..pressing(t, 0.0)
+    };
+    // 0.49 s saturated, one step free, then saturated again: fires 0.5 s after the break
+    for k in 0..490 {
+        assert_eq!(s.update(&sat(1e-3 * k as f64, true)), None, "step {k}");
+    }
+    assert_eq!(s.update(&sat(0.490, false)), None);
+    let mut fired = None;
+    for k in 491..2000 {
+        if let Some(tr) = s.update(&sat(1e-3 * k as f64, true)) {
+            fired = Some((k, tr));
+            break;
+        }
+    }
+    assert_eq!(fired, Some((991, Trigger::ActuatorLimit { arm: 1, dof: 2 })));
+}
+
+#[test]
 fn disabled_supervisor_never_releases() {
     let (stop, sim, _) =
         run(short(10.0, &["supervisor.enabled=false", "supervisor.normal_force_factor=0.5", "supervisor.drift=1e-5"]));
@@ -195,6 +238,7 @@ fn bad_supervisor_fields_are_located_errors() {
     for (set, field) in [
         ("supervisor.normal_force_factor=0", "supervisor.normal_force_factor"),
         ("supervisor.drift=-1", "supervisor.drift"),
+        ("supervisor.saturation_time=0", "supervisor.saturation_time"),
         ("supervisor.backoff_speed=0", "supervisor.backoff_speed"),
         ("supervisor.settle_time=30", "supervisor.settle_time"),
         ("supervisor.enabled=3", "supervisor.enabled"),

@@ -55,6 +55,11 @@ pub struct SupervisorParams {
     pub drift: f64,
     /// Persistence of the drift trigger \[s\] (default 1).
     pub drift_time: f64,
+    /// Actuator trigger: one arm with a joint torque or drive force command at its actuator
+    /// limit (`control.limits`; any of its DOFs) without a break for this long \[s\] (default 0.5). Watched from the
+    /// start of the run, not only after first contact: an arm that cannot follow its references
+    /// is aborted before its errors grow.
+    pub saturation_time: f64,
     /// Release: how far the palms back off along the hand axis \[m\] (default 0.1).
     pub backoff_distance: f64,
     /// Release: mean back-off speed [m/s] (default 0.05; the motion is a quintic over
@@ -84,6 +89,7 @@ impl Default for SupervisorParams {
             clamp_window: 2.0,
             drift: 0.1,
             drift_time: 1.0,
+            saturation_time: 0.5,
             backoff_distance: 0.1,
             backoff_speed: 0.05,
             open_time: 2.0,
@@ -108,6 +114,7 @@ impl SupervisorParams {
             ("clamp_window", self.clamp_window),
             ("drift", self.drift),
             ("drift_time", self.drift_time),
+            ("saturation_time", self.saturation_time),
             ("backoff_distance", self.backoff_distance),
             ("backoff_speed", self.backoff_speed),
             ("open_time", self.open_time),
@@ -162,6 +169,13 @@ pub enum Trigger {
     },
     /// The target drifted in the grasp by more than `drift` for `drift_time`.
     Drift,
+    /// Commands of the arm at their actuator limits for `saturation_time`.
+    ActuatorLimit {
+        /// Arm (1 or 2).
+        arm: usize,
+        /// The arm's DOF at its limit when it fired (1-7: joints, 8: the drive).
+        dof: usize,
+    },
     /// Reserved: a shaft or palm touching the target. There is no collision geometry for them
     /// yet, so this is never raised.
     NonTipContact,
@@ -195,6 +209,13 @@ impl Trigger {
             Trigger::Drift => {
                 format!("target drifted in the grasp by more than {} m for {} s", num(p.drift), num(p.drift_time))
             }
+            Trigger::ActuatorLimit { arm, dof } => {
+                let what = if dof == 8 { "drive force".to_string() } else { format!("joint {dof} torque") };
+                format!(
+                    "arm {arm} commands at their actuator limits for {} s ({what} at the end)",
+                    num(p.saturation_time)
+                )
+            }
             Trigger::NonTipContact => "non-tip contact".to_string(),
         }
     }
@@ -219,6 +240,8 @@ pub struct Inputs {
     pub clamp_events: [u64; 2],
     /// Target position relative to the base, world \[m\].
     pub relative_position: Vec3,
+    /// Per arm: the first DOF (0-7) whose command is at its actuator limit, if any.
+    pub saturated: [Option<usize>; 2],
 }
 
 /// Where the supervisor is.
@@ -265,6 +288,8 @@ pub struct Supervisor {
     /// impedance, drive per effector; drift.
     since: [[f64; 2]; 3],
     drift_since: f64,
+    /// Per arm: since when one of its commands has been at its limit (NaN: none is).
+    saturated_since: [f64; 2],
     /// Relative target position at first contact \[m\] (None before it).
     grasp: Option<Vec3>,
     /// Start of the current clamp window \[s\] and each arm's count then.
@@ -285,6 +310,7 @@ impl Supervisor {
             phase: Phase::Watching,
             since: [[f64::NAN; 2]; 3],
             drift_since: f64::NAN,
+            saturated_since: [f64::NAN; 2],
             grasp: None,
             window: (f64::NAN, [0; 2]),
             clear_since: f64::NAN,
@@ -335,16 +361,6 @@ impl Supervisor {
     /// The watching phase: persistence timers and the clamp window.
     fn watch(&mut self, x: &Inputs) -> Option<Trigger> {
         let p = self.params;
-        let grasp = match self.grasp {
-            Some(g) => g,
-            None if x.touching => {
-                self.grasp = Some(x.relative_position);
-                self.window = (x.t, x.clamp_events);
-                x.relative_position
-            }
-            // nothing to watch before the first contact
-            None => return None,
-        };
         let t = x.t;
         // `since` is the start of an unbroken run of `cond`; fires after `time`
         let persist = |since: &mut f64, cond: bool, time: f64| {
@@ -356,6 +372,23 @@ impl Supervisor {
                 *since = t;
             }
             t - *since >= time - TIME_EPS
+        };
+        // actuator saturation (any command of the arm at its limit, whichever DOF), from the
+        // start of the run
+        for a in 0..2 {
+            if persist(&mut self.saturated_since[a], x.saturated[a].is_some(), p.saturation_time) {
+                return Some(Trigger::ActuatorLimit { arm: a + 1, dof: x.saturated[a].map_or(0, |k| k + 1) });
+            }
+        }
+        let grasp = match self.grasp {
+            Some(g) => g,
+            None if x.touching => {
+                self.grasp = Some(x.relative_position);
+                self.window = (x.t, x.clamp_events);
+                x.relative_position
+            }
+            // nothing to watch before the first contact
+            None => return None,
         };
         let near = |v: f64, [lo, hi]: [f64; 2], eps: f64| v <= lo + eps || v >= hi - eps;
         for a in 0..2 {
@@ -452,6 +485,7 @@ impl super::Simulation {
         let (q, qt, records) = (&self.plant.q, &self.plant.qt, &self.contacts.records);
         let robot = &self.setup.robot;
         let arms = &self.ctl.arms;
+        let sc_limits = self.setup.scenario.control.limits.per_dof();
         let normal = |a: usize| records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum::<f64>();
         let x = Inputs {
             t: self.plant.t,
@@ -462,6 +496,7 @@ impl super::Simulation {
             xc_ref: [arms[0].reference[7].0, arms[1].reference[7].0],
             clamp_events: [arms[0].controller.clamp_events(), arms[1].controller.clamp_events()],
             relative_position: Vec3::new(qt[0] - q[0], qt[1] - q[1], qt[2] - q[2]),
+            saturated: std::array::from_fn(|a| (0..8).find(|&k| arms[a].command[k].abs() >= sc_limits[k])),
         };
         if self.supervisor.update(&x).is_none() {
             return;

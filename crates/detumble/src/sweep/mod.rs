@@ -426,7 +426,10 @@ fn draw(d: &Dispersion, rng: &mut Rng) -> toml::Value {
             let lo = d.low.unwrap_or(1.0);
             let hi = d.high.unwrap_or(lo);
             let norm = lo + (hi - lo) * rng.uniform();
-            let u = rng.unit_vector();
+            let u = match (d.cone_axis, d.cone_half_angle_deg) {
+                (Some(axis), Some(half)) => rng.unit_vector_in_cone(axis, half.to_radians()),
+                _ => rng.unit_vector(),
+            };
             toml::Value::Array(u.iter().map(|x| toml::Value::Float(x * norm)).collect())
         }
     }

@@ -72,6 +72,26 @@ impl Rng {
             }
         }
     }
+    /// A direction uniform (in solid angle) on the cap of half-angle `half` \[rad\] about
+    /// `axis` (nonzero; its frame): `cos` of the angle to the axis uniform on `[cos half, 1]`,
+    /// the azimuth uniform.
+    pub fn unit_vector_in_cone(&mut self, axis: [f64; 3], half: f64) -> [f64; 3] {
+        let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        let a = axis.map(|x| x / n);
+        let c = 1.0 - self.uniform() * (1.0 - half.cos());
+        let s = (1.0 - c * c).max(0.0).sqrt();
+        let phi = std::f64::consts::TAU * self.uniform();
+        // an orthonormal pair (e1, e2) perpendicular to the axis
+        let pick = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let cross = |u: [f64; 3], v: [f64; 3]| {
+            [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+        };
+        let e1 = cross(a, pick);
+        let m = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]).sqrt();
+        let e1 = e1.map(|x| x / m);
+        let e2 = cross(a, e1);
+        std::array::from_fn(|k| c * a[k] + s * (phi.cos() * e1[k] + phi.sin() * e2[k]))
+    }
 }
 
 #[cfg(test)]
@@ -85,6 +105,34 @@ mod tests {
         let expected = [11520u64, 0, 1509978240, 1215971899390074240];
         for e in expected {
             assert_eq!(r.next_u64(), e);
+        }
+    }
+
+    #[test]
+    fn cone_directions_fill_their_cap_uniformly() {
+        // 100,000 draws on the 40 deg cap about (1, 2, 2)/3: every one inside it (to round-off),
+        // cos of the angle to the axis uniform on [cos 40 deg, 1] (mean (1 + cos 40 deg) / 2,
+        // standard error 0.0002; bound 0.001, about 5 of them) and the azimuth balanced (each
+        // component of the mean perpendicular part is 0; standard error about 0.001, bound 0.01)
+        let mut r = Rng::for_case(3, 11);
+        let (axis, half) = ([1.0, 2.0, 2.0], 40f64.to_radians());
+        let a = [1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0];
+        let n = 100_000;
+        let (mut sc, mut sp) = (0.0, [0.0; 3]);
+        for _ in 0..n {
+            let v = r.unit_vector_in_cone(axis, half);
+            assert!(((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-12);
+            let c = v[0] * a[0] + v[1] * a[1] + v[2] * a[2];
+            assert!(c >= half.cos() - 1e-12, "outside the cap: cos {c}");
+            sc += c;
+            for k in 0..3 {
+                sp[k] += v[k] - c * a[k];
+            }
+        }
+        let nf = n as f64;
+        assert!((sc / nf - (1.0 + half.cos()) / 2.0).abs() < 0.001, "mean cos {}", sc / nf);
+        for p in sp {
+            assert!((p / nf).abs() < 0.01, "perpendicular mean {}", p / nf);
         }
     }
 

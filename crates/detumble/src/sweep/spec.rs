@@ -121,6 +121,13 @@ pub struct Dispersion {
     /// Standard deviation of a normal.
     #[serde(default)]
     pub std: Option<f64>,
+    /// `unit_vector`: draw the direction uniformly on the cap of half-angle `cone_half_angle_deg`
+    /// about this axis (the scenario field's frame; none: the whole sphere).
+    #[serde(default)]
+    pub cone_axis: Option<[f64; 3]>,
+    /// `unit_vector`: the cap's half-angle about `cone_axis` [deg] (0 < angle <= 180).
+    #[serde(default)]
+    pub cone_half_angle_deg: Option<f64>,
 }
 
 /// A line figure: `metric` against `x`, one line per value of `lines`. `metric` and `x` may
@@ -274,6 +281,37 @@ impl Dispersion {
                 }
                 refuse("mean", self.mean)?;
                 refuse("std", self.std)?;
+                match (self.cone_axis, self.cone_half_angle_deg) {
+                    (None, None) => {}
+                    (Some(a), Some(h)) => {
+                        if !(a.iter().map(|x| x * x).sum::<f64>().sqrt() > 1e-12) {
+                            return Err(bad(format!("{f}.cone_axis"), "must be a nonzero 3-vector"));
+                        }
+                        if !(h > 0.0 && h <= 180.0) {
+                            return Err(bad(
+                                format!("{f}.cone_half_angle_deg"),
+                                format!("must be in (0, 180] deg, got {}", num(h)),
+                            ));
+                        }
+                    }
+                    (Some(_), None) => {
+                        return Err(bad(format!("{f}.cone_half_angle_deg"), "is required with cone_axis"))
+                    }
+                    (None, Some(_)) => {
+                        return Err(bad(format!("{f}.cone_axis"), "is required with cone_half_angle_deg"))
+                    }
+                }
+            }
+        }
+        if self.kind != Distribution::UnitVector {
+            if self.cone_axis.is_some() {
+                return Err(bad(format!("{f}.cone_axis"), format!("does not apply to kind = {:?}", self.kind)));
+            }
+            if self.cone_half_angle_deg.is_some() {
+                return Err(bad(
+                    format!("{f}.cone_half_angle_deg"),
+                    format!("does not apply to kind = {:?}", self.kind),
+                ));
             }
         }
         Ok(())
