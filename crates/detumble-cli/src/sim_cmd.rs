@@ -134,6 +134,9 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
     let mut s = String::new();
     print_summary(&mut s, &report);
     write_stdout(&s)?;
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     if let Some(e) = &report.error {
         eprintln!("error: {e} (the files up to the failure are in {})", report.folder.display());
         return Ok(2);
@@ -182,6 +185,10 @@ fn print_summary(s: &mut String, r: &RunReport) {
     );
     let _ = writeln!(s, "  tip distance range       {:.4} m", m.tip_distance_range);
     let _ = writeln!(s, "  clamp events             {}, {}", m.clamp_events[0], m.clamp_events[1]);
+    if !r.non_tip_contacts.is_empty() {
+        let names: Vec<&str> = r.non_tip_contacts.iter().map(|c| c.shape.as_str()).collect();
+        let _ = writeln!(s, "  NON-TIP CONTACT          {} (see the warnings)", names.join(", "));
+    }
     let _ = writeln!(s, "  files                    {}", r.folder.display());
 }
 

@@ -13,10 +13,12 @@
 //! [`ContactModel::advance_memory`], so force evaluations inside integrator stages are pure.
 
 pub mod detect;
+pub mod collision;
 pub mod normal;
 pub mod friction;
 pub mod wrench;
 
+pub use collision::{CollisionParams, Shape, ShapeId};
 pub use friction::FrictionLaw;
 pub use normal::NormalLaw;
 
@@ -84,7 +86,7 @@ pub struct ContactRecord {
 }
 
 impl ContactRecord {
-    /// Total force on the tip, world \[N\]; the target receives its opposite at `point`.
+    /// Total force on the tip (or shape), world \[N\]; the target receives its opposite at `point`.
     pub fn force_on_tip(&self) -> Vec3 {
         self.normal * self.normal_force + self.friction_force
     }
@@ -115,15 +117,21 @@ impl ContactMemory {
     }
 }
 
-/// Contact model: the tips, the target's parts and the laws.
+/// Contact model: the tips, the robot's other collision shapes, the target's parts and the
+/// laws.
 #[derive(Clone, Debug)]
 pub struct ContactModel {
     /// Parameters.
     pub params: ContactParams,
     /// Finger-tip spheres.
     pub tips: Vec<Tip>,
+    /// The robot's non-tip collision shapes (shafts, links, palms, wheels, base; empty without
+    /// `[collision]`); their records and memory follow the tips'.
+    pub shapes: Vec<Shape>,
     /// Target parts (body frame): the main body first, then the panels.
     pub parts: Vec<Part>,
+    /// Bounding radius of each part about its centre \[m\].
+    part_bounds: Vec<f64>,
     /// Hunt-Crossley damping factor `a(e)`, solved once.
     hc_factor: f64,
 }
@@ -141,7 +149,20 @@ impl ContactModel {
             }
         }
         let hc_factor = params.normal.damping_factor();
-        Ok(ContactModel { params, tips, parts, hc_factor })
+        let part_bounds = parts.iter().map(|p| collision::solid_bound(&p.solid)).collect();
+        Ok(ContactModel { params, tips, shapes: Vec::new(), parts, part_bounds, hc_factor })
+    }
+
+    /// This model with the robot's non-tip collision `shapes` (evaluated after the tips: records
+    /// and memory entries `tips.len()..`).
+    pub fn with_shapes(mut self, shapes: Vec<Shape>) -> Self {
+        self.shapes = shapes;
+        self
+    }
+
+    /// Number of contact records and memory entries: the tips, then the shapes.
+    pub fn n_records(&self) -> usize {
+        self.tips.len() + self.shapes.len()
     }
 
     /// Evaluates every tip against the target.
@@ -149,8 +170,10 @@ impl ContactModel {
     /// * `robot_world_from_body`, `robot_twist_body`: robot body poses and body-frame twists
     ///   (from the dynamics `Data`);
     /// * `world_from_target`, `target_twist_body`: the target's pose and body-frame twist;
-    /// * writes `records` (one per tip) and **adds** the contact wrenches to `f_robot` (one per
-    ///   robot body) and `f_target` (world frame, about the world origin).
+    /// * writes `records` (one per tip, then one per shape: [`Self::n_records`]; a shape's
+    ///   record is that of its deepest target part, its gap exact when the shape touches and
+    ///   otherwise a positive lower bound) and **adds** the contact wrenches to `f_robot` (one
+    ///   per robot body) and `f_target` (world frame, about the world origin).
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &self,
@@ -208,6 +231,67 @@ impl ContactModel {
             rec.slipping = slipping;
             let (on_tip, on_target) = wrench::action_reaction(&best.point, &rec.force_on_tip());
             f_robot[tip.body] += on_tip;
+            *f_target += on_target;
+        }
+        let n_tips = self.tips.len();
+        for (s, shape) in self.shapes.iter().enumerate() {
+            let k = n_tips + s;
+            let x = &robot_world_from_body[shape.body];
+            let core = shape.core.to_world(x);
+            // broad phase, then the exact gap of each part that may touch; the deepest wins
+            let mut best = detect::Proximity { gap: f64::INFINITY, point: Vec3::zeros(), normal: Vec3::zeros() };
+            let mut best_part = 0;
+            let mut lower = f64::INFINITY;
+            for (b, part) in self.parts.iter().enumerate() {
+                let world_from_part = world_from_target.compose(&Transform::from_translation(part.center));
+                match collision::broad_phase(
+                    &core,
+                    shape.radius,
+                    shape.bound_radius,
+                    &world_from_part,
+                    &part.solid,
+                    self.part_bounds[b],
+                ) {
+                    Err(lb) => lower = lower.min(lb),
+                    Ok(_) => {
+                        let p = collision::shape_solid(&core, shape.radius, &world_from_part, &part.solid);
+                        if p.gap < best.gap {
+                            best = p;
+                            best_part = b;
+                        }
+                    }
+                }
+            }
+            let rec = &mut records[k];
+            if !(best.gap < 0.0) {
+                *rec = ContactRecord { gap: best.gap.min(lower), ..Default::default() };
+                continue;
+            }
+            *rec = ContactRecord {
+                gap: best.gap,
+                in_contact: true,
+                target_part: best_part,
+                point: best.point,
+                normal: best.normal,
+                ..Default::default()
+            };
+            let body_twist = x.act_motion(&robot_twist_body[shape.body]);
+            let v_rel = body_twist.velocity_at(&best.point) - target_twist.velocity_at(&best.point);
+            let vn = v_rel.dot(&best.normal);
+            rec.penetration_rate = -vn;
+            rec.slip_velocity = v_rel - best.normal * vn;
+            let v0 = if memory.impact_speed[k] > 0.0 { memory.impact_speed[k] } else { rec.penetration_rate.max(0.0) };
+            rec.normal_force = self.params.normal.force_with(-best.gap, rec.penetration_rate, v0, self.hc_factor);
+            let (ft, _, slipping) = self.params.friction.force(
+                rec.normal_force,
+                &rec.slip_velocity,
+                &memory.deflection[k],
+                memory.slipping[k],
+            );
+            rec.friction_force = ft;
+            rec.slipping = slipping;
+            let (on_body, on_target) = wrench::action_reaction(&best.point, &rec.force_on_tip());
+            f_robot[shape.body] += on_body;
             *f_target += on_target;
         }
     }

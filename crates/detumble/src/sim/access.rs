@@ -61,14 +61,27 @@ impl Simulation {
         &self.plant.vt
     }
 
-    /// Contact history (per tip).
+    /// Contact history (per tip, then per non-tip shape).
     pub fn memory(&self) -> &ContactMemory {
         &self.plant.memory
     }
 
     /// Contact records of the state at the start of the current step (one per tip).
     pub fn records(&self) -> &[ContactRecord] {
-        &self.contacts.records
+        &self.contacts.records[..self.setup.contact.tips.len()]
+    }
+
+    /// Contact records of the robot's non-tip collision shapes (one per
+    /// `contact().shapes` entry) of the state at the start of the current step; a shape's gap
+    /// is exact when it touches, otherwise a positive lower bound \[m\].
+    pub fn shape_records(&self) -> &[ContactRecord] {
+        &self.contacts.records[self.setup.contact.tips.len()..]
+    }
+
+    /// Non-tip contacts so far, one tally per `contact().shapes` entry (first time, steps in
+    /// contact, peak normal force and depth).
+    pub fn non_tip_contacts(&self) -> &[crate::contact::collision::ShapeTally] {
+        &self.non_tip
     }
 
     /// Contact wrench on the target at the start of the current step (world, about the

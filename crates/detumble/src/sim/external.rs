@@ -143,7 +143,8 @@ pub(crate) fn fill_observation(
         }
         o.force_filtered[a] = arm.force_filtered;
     }
-    for (k, rec) in records.iter().enumerate() {
+    // the tips' records (the non-tip shapes' follow them)
+    for (k, rec) in records[..setup.contact.tips.len()].iter().enumerate() {
         let f = rec.force_on_tip();
         o.tip_force[k] = [f.x, f.y, f.z];
         o.tip_normal_force[k] = rec.normal_force;

@@ -33,7 +33,8 @@ pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 pub use supervisor::{SupervisorParams, Trigger};
 
-use crate::contact::{ContactMemory, ContactModel, ContactRecord, Tip};
+use crate::contact::collision::{Core, ShapeTally};
+use crate::contact::{ContactMemory, ContactModel, ContactRecord, Shape, ShapeId, Tip};
 use crate::control::base_hold::BaseHold;
 use crate::control::reference::Quintic;
 use crate::dynamics::{forward_kinematics, reduced_dynamics, Data};
@@ -186,6 +187,8 @@ pub struct Simulation {
     ctl: Control,
     integrator: Integrator,
     supervisor: supervisor::Supervisor,
+    /// non-tip contacts so far, one per `setup.contact.shapes` entry
+    non_tip: Vec<ShapeTally>,
 }
 
 pub(crate) fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -239,6 +242,8 @@ impl Simulation {
         });
         let (nq, nv) = (red.nq(), red.nv());
         let n_tips = contact.tips.len();
+        let n_records = contact.n_records();
+        let non_tip = contact.shapes.iter().map(|s| ShapeTally::new(s.id)).collect();
         let ctl = &scenario.control;
         // continuous control evaluates the controllers at every plant step
         let control_every = if scenario.integrator.is_continuous() { 1 } else { (ctl.dt / scenario.dt).round() as u64 };
@@ -247,7 +252,7 @@ impl Simulation {
         let xc_schedule =
             Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
         let integrator = Integrator::new(scenario.integrator, nq, nv, &arms);
-        let contacts = || Contacts { records: vec![ContactRecord::default(); n_tips], wrench: Force::ZERO };
+        let contacts = || Contacts { records: vec![ContactRecord::default(); n_records], wrench: Force::ZERO };
         let supervisor = supervisor::Supervisor::new(
             scenario.supervisor,
             scenario.impedance.force_ref,
@@ -260,7 +265,7 @@ impl Simulation {
                 steps: 0,
                 qt: target.q0,
                 vt: target.v0,
-                memory: ContactMemory::new(n_tips),
+                memory: ContactMemory::new(n_records),
                 contact_mask: 0,
                 q,
                 v,
@@ -279,6 +284,7 @@ impl Simulation {
             ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics, release: None },
             integrator,
             supervisor,
+            non_tip,
             setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
         })
     }
@@ -317,6 +323,10 @@ impl Simulation {
         self.setup.contact.advance_memory(&self.contacts.records, &mut p.memory, dt);
         p.steps += 1;
         p.t = p.steps as f64 * dt;
+        let n_tips = self.setup.contact.tips.len();
+        for (tally, rec) in self.non_tip.iter_mut().zip(&self.contacts.records[n_tips..]) {
+            tally.count(rec, p.t);
+        }
         self.supervise();
         Ok(())
     }
@@ -379,7 +389,8 @@ impl Simulation {
     }
 }
 
-/// The contact model: three tips per arm against the target's parts (body and panels).
+/// The contact model: three tips per arm against the target's parts (body and panels), and,
+/// with `[collision]` enabled, the robot's other shapes ([`robot_shapes`]).
 fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<ContactModel> {
     let eff = &robot.effector;
     let mut tips = Vec::new();
@@ -388,7 +399,50 @@ fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<
             tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
         }
     }
-    ContactModel::new(scenario.contact, tips, target.parts())
+    let shapes = if scenario.collision.enabled { robot_shapes(robot, &scenario.collision) } else { Vec::new() };
+    let model = ContactModel::new(scenario.contact, tips, target.parts())?.with_shapes(shapes);
+    // the integrators' contact-event mask has one bit per record
+    if model.n_records() > 64 {
+        return Err(Error::InvalidParameter {
+            field: "collision".into(),
+            reason: format!("{} contact records, at most 64", model.n_records()),
+        });
+    }
+    Ok(model)
+}
+
+/// The robot's non-tip collision shapes (`docs/contact.md`, "Robot collision shapes"): per arm
+/// the four links (capsules joint to joint, link 4 to the wrist centre), the palm and the drive
+/// wheel (rounded discs normal to the hand axis, at the finger hinges and at `x_c`), the three
+/// finger shafts (capsules hinge to tip centre); then the base box.
+pub(crate) fn robot_shapes(robot: &Robot, c: &crate::contact::CollisionParams) -> Vec<Shape> {
+    let (ap, hp) = (&robot.params.arm, &robot.params.hand);
+    let mut shapes = Vec::new();
+    for (a, idx) in robot.arms.iter().enumerate() {
+        let arm = a as u8 + 1;
+        for k in 0..4 {
+            let l = ap.link_lengths[k] + if k == 3 { ap.wrist_offset } else { 0.0 };
+            let core = Core::Segment { a: Vec3::zeros(), b: Vec3::new(l, 0.0, 0.0) };
+            shapes.push(Shape::new(ShapeId::Link { arm, link: k as u8 + 1 }, idx.joint_bodies[k], core, c.link_radius));
+        }
+        let (r, rp) = (0.5 * c.palm_thickness, c.palm_radius);
+        shapes.push(Shape::new(ShapeId::Palm { arm }, idx.palm, Shape::disc_core(Vec3::zeros(), Vec3::x(), rp - r), r));
+        let (r, rw) = (0.5 * c.wheel_thickness, hp.r0);
+        shapes.push(Shape::new(
+            ShapeId::Wheel { arm },
+            idx.wheel,
+            Shape::disc_core(Vec3::zeros(), Vec3::x(), rw - r),
+            r,
+        ));
+        for (p, &f) in idx.fingers.iter().enumerate() {
+            let core = Core::Segment { a: Vec3::zeros(), b: Vec3::new(hp.finger_length, 0.0, 0.0) };
+            shapes.push(Shape::new(ShapeId::FingerShaft { arm, finger: p as u8 }, f, core, c.finger_radius));
+        }
+    }
+    let base = robot.model.body_index("base").expect("the base body");
+    let half = Vec3::from(robot.params.base.size) * 0.5;
+    shapes.push(Shape::new(ShapeId::Base, base, Core::Cuboid { center: Vec3::zeros(), half }, 0.0));
+    shapes
 }
 
 fn normalize4(q: &mut [f64]) {

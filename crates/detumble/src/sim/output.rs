@@ -33,8 +33,78 @@ pub struct RunReport {
     pub simulated_time: f64,
     /// Metrics.
     pub summary: Summary,
+    /// The robot shapes other than the tips that touched the target (`[collision]`), in
+    /// the order of first contact (empty: none did).
+    pub non_tip_contacts: Vec<NonTipContact>,
+    /// Warnings for the reader, e.g. `non-tip contact: arm1_finger0_shaft touched the target
+    /// (main body) first at t = 12.345 s, for 120 steps, peak normal force 3.2 N`.
+    pub warnings: Vec<String>,
     /// Folder the files were written to.
     pub folder: PathBuf,
+}
+
+/// One robot shape other than a tip that touched the target during a run.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct NonTipContact {
+    /// The shape, e.g. `arm1_finger0_shaft`, `arm2_link4`, `arm1_palm`, `arm1_wheel`, `base`.
+    pub shape: String,
+    /// The robot body carrying it.
+    pub body: String,
+    /// The target part of its deepest contact: `main body` or `panel N` (from 1).
+    pub target_part: String,
+    /// Time of the first step that ended with it touching \[s\].
+    pub first_contact: f64,
+    /// Plant steps that ended with it touching [-].
+    pub steps: u64,
+    /// `steps` times the plant step \[s\].
+    pub time_in_contact: f64,
+    /// Peak normal force on it \[N\].
+    pub peak_normal_force: f64,
+    /// Peak penetration depth \[m\].
+    pub peak_depth: f64,
+}
+
+impl NonTipContact {
+    /// The non-tip contacts of `sim` so far, by first contact.
+    pub fn of(sim: &Simulation) -> Vec<NonTipContact> {
+        let dt = sim.scenario().dt;
+        let model = &sim.robot().model;
+        let mut v: Vec<NonTipContact> = sim
+            .non_tip_contacts()
+            .iter()
+            .zip(&sim.contact().shapes)
+            .filter(|(t, _)| t.steps > 0)
+            .map(|(t, s)| NonTipContact {
+                shape: t.id.name(),
+                body: model.bodies()[s.body].name.clone(),
+                target_part: if t.target_part == 0 { "main body".into() } else { format!("panel {}", t.target_part) },
+                first_contact: t.first,
+                steps: t.steps,
+                time_in_contact: t.steps as f64 * dt,
+                peak_normal_force: t.peak_normal_force,
+                peak_depth: t.peak_depth,
+            })
+            .collect();
+        v.sort_by(|a, b| a.first_contact.total_cmp(&b.first_contact));
+        v
+    }
+
+    /// The warning line, e.g. `non-tip contact: arm1_finger0_shaft touched the target (main
+    /// body) first at t = 12.345 s, for 120 steps (0.12 s), peak normal force 3.2 N, peak depth
+    /// 0.32 mm`.
+    pub fn warning(&self) -> String {
+        format!(
+            "non-tip contact: {} touched the target ({}) first at t = {:.3} s, for {} steps ({:.3} s), peak normal \
+             force {:.3} N, peak depth {:.3} mm",
+            self.shape,
+            self.target_part,
+            self.first_contact,
+            self.steps,
+            self.time_in_contact,
+            self.peak_normal_force,
+            1e3 * self.peak_depth
+        )
+    }
 }
 
 /// A supervisor's release, as `summary.json` tells it.
@@ -206,6 +276,8 @@ pub fn run_to_folder_with(
     };
     let release = result.as_ref().ok().and_then(|s| Release::of(s, &supervisor));
     let summary = summarize_stopping(&rec, window, stop_omega)?;
+    let non_tip_contacts = NonTipContact::of(&sim);
+    let warnings = non_tip_contacts.iter().map(NonTipContact::warning).collect();
     let mut report = RunReport {
         name: name.clone(),
         status: status.into(),
@@ -214,6 +286,8 @@ pub fn run_to_folder_with(
         wall_time: wall,
         simulated_time: sim.t(),
         summary,
+        non_tip_contacts,
+        warnings,
         folder: folder.final_path().to_path_buf(),
     };
     write_file(&partial, "summary.json", serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;

@@ -2,7 +2,7 @@
 //! Unknown keys are rejected; [`Scenario::validate`] names the field at fault.
 
 pub use super::supervisor::SupervisorParams;
-use crate::contact::ContactParams;
+use crate::contact::{CollisionParams, ContactParams};
 use crate::control::config::{old_spelling, OLD_SPELLINGS};
 use crate::control::impedance::ImpedanceParams;
 use crate::control::reference::Following;
@@ -270,6 +270,9 @@ pub struct Scenario {
     pub target: TargetParams,
     /// Contact laws.
     pub contact: ContactParams,
+    /// Collision geometry of the shafts, links, palms, wheels and base (`[collision]`; on by
+    /// default).
+    pub collision: CollisionParams,
     /// Base treatment.
     pub base: BaseControl,
     /// Controllers.
@@ -296,6 +299,7 @@ impl Default for Scenario {
             robot: RobotParams::default(),
             target: TargetParams::default(),
             contact: ContactParams::default(),
+            collision: CollisionParams::default(),
             base: BaseControl::default(),
             control: ControlParams::default(),
             effector: EffectorPlan::default(),
@@ -378,6 +382,7 @@ impl Scenario {
             return Err(bad("effector.standoff", format!("must be >= 0, got {}", self.effector.standoff)));
         }
         self.contact.validate()?;
+        self.collision.validate(self.robot.hand.tip_radius, self.robot.hand.r0)?;
         self.impedance.validate("impedance")?;
         self.supervisor.validate("supervisor")?;
         self.control.law.validate("control.law")?;

@@ -2,19 +2,20 @@
 //! and lets go safely. A small state machine evaluated after every plant step, allocating
 //! nothing:
 //!
-//! - *watching* (from the first tip contact on): each trigger's condition must hold without a
-//!   break for its persistence time before it fires, so a single spike does not release;
+//! - *watching* (from the first contact on, tip or not): each trigger's condition must hold
+//!   without a break for its persistence time before it fires, so a single spike does not
+//!   release; a non-tip contact (a shaft, link, palm, wheel or the base touching the target,
+//!   `[collision]`) fires at once;
 //! - *releasing*: the drive reference is driven to its open end (`x_c = xc_min`) along a
 //!   quintic over `open_time`, and the palms back off along the hand axis (which the wrist
 //!   following keeps along the pressed face's normal) by `backoff_distance` at a mean speed
 //!   `backoff_speed` (a quintic too); the impedance adjustment is frozen at its value at the
-//!   trigger. The phase lasts until no tip has touched for `settle_time`, or `max_release_time`;
+//!   trigger. The phase lasts until nothing (tip or other shape) has touched for `settle_time`,
+//!   or `max_release_time`;
 //! - *released*: the run stops (at the next record) with
 //!   [`super::StopReason::Released`].
-//!
-//! Triggers that are physically possible but not modelled are *reserved*, never faked:
-//! [`Trigger::NonTipContact`] (there is no collision geometry for the shafts and palms yet).
 
+use crate::contact::ShapeId;
 use crate::error::{num, Error, Result};
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
@@ -162,9 +163,12 @@ pub enum Trigger {
     },
     /// The target drifted in the grasp by more than `drift` for `drift_time`.
     Drift,
-    /// Reserved: a shaft or palm touching the target. There is no collision geometry for them
-    /// yet, so this is never raised.
-    NonTipContact,
+    /// A robot shape other than a tip (finger shaft, link, palm, wheel, base; `[collision]`)
+    /// touched the target: fires at the first step that ends in such a contact.
+    NonTipContact {
+        /// The shape, e.g. `arm1_finger0_shaft` (serialized as its name).
+        shape: ShapeId,
+    },
 }
 
 impl Trigger {
@@ -195,7 +199,7 @@ impl Trigger {
             Trigger::Drift => {
                 format!("target drifted in the grasp by more than {} m for {} s", num(p.drift), num(p.drift_time))
             }
-            Trigger::NonTipContact => "non-tip contact".to_string(),
+            Trigger::NonTipContact { shape } => format!("non-tip contact: {} touched the target", shape.name()),
         }
     }
 }
@@ -205,8 +209,10 @@ impl Trigger {
 pub struct Inputs {
     /// Simulated time \[s\].
     pub t: f64,
-    /// Whether any tip touches [-].
+    /// Whether any tip or other robot shape touches [-].
     pub touching: bool,
+    /// The first non-tip shape touching the target, if any.
+    pub non_tip: Option<ShapeId>,
     /// Total normal force of each effector's tips \[N\].
     pub normal_force: [f64; 2],
     /// Impedance adjustment of each effector \[m\].
@@ -345,6 +351,9 @@ impl Supervisor {
             // nothing to watch before the first contact
             None => return None,
         };
+        if let Some(shape) = x.non_tip {
+            return Some(Trigger::NonTipContact { shape });
+        }
         let t = x.t;
         // `since` is the start of an unbroken run of `cond`; fires after `time`
         let persist = |since: &mut f64, cond: bool, time: f64| {
@@ -453,9 +462,12 @@ impl super::Simulation {
         let robot = &self.setup.robot;
         let arms = &self.ctl.arms;
         let normal = |a: usize| records[3 * a..3 * a + 3].iter().map(|r| r.normal_force).sum::<f64>();
+        let contact = &self.setup.contact;
+        let shapes = &records[contact.tips.len()..];
         let x = Inputs {
             t: self.plant.t,
             touching: records.iter().any(|r| r.gap < 0.0),
+            non_tip: shapes.iter().position(|r| r.in_contact).map(|s| contact.shapes[s].id),
             normal_force: [normal(0), normal(1)],
             dx: [arms[0].impedance.dx, arms[1].impedance.dx],
             xc: [q[robot.arms[0].coords[7]], q[robot.arms[1].coords[7]]],
