@@ -203,7 +203,8 @@ fn capsule_analytic_cases() {
     let Core::Disc { center, u, w, radius } = d else { unreachable!() };
     let p = shape_solid(&WorldCore::Disc { center, u, w, radius }, r, &x, &bx);
     assert!((p.gap - (0.08 - r)).abs() < 1e-9, "{p:?}");
-    assert!(TOLERANCE <= 1e-9);
+    // the 1e-9 m tolerances above hold while the search tolerance is at most that
+    const { assert!(TOLERANCE <= 1e-9) };
 }
 
 #[test]

@@ -95,4 +95,35 @@ fn stepping_and_recording_allocate_nothing() {
         );
         assert_eq!(n, 0, "{following:?}/{deformable}: {n} allocations through the trigger and release");
     }
+    // non-tip contact (`[collision]`): a blade on the target sweeps through arm 1's fingers
+    // (tests/non_tip_contact.rs); measured through the shapes' narrow phase, their forces and
+    // tallies, and the supervisor's non-tip trigger and release
+    for supervisor in [false, true] {
+        let mut sc = Scenario { duration: 6.0, ..Default::default() };
+        sc.effector.schedule = [0.0, 2.0];
+        sc.supervisor.enabled = supervisor;
+        sc.target.panels.push(detumble::target::Panel { mass: 5.0, size: [0.6, 0.1, 0.05], center: [0.5, 0.7, 0.0] });
+        let mut sim = Simulation::new(sc).unwrap();
+        let mut rec = Recorder::new(&sim);
+        for _ in 0..1500 {
+            sim.step().unwrap();
+        }
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for k in 0..2000 {
+            if k % 10 == 0 {
+                sim.step_recording(Some(&mut rec)).unwrap();
+            } else {
+                sim.step().unwrap();
+            }
+        }
+        let n = ALLOCS.load(Ordering::SeqCst) - before;
+        assert!(sim.non_tip_contacts().iter().any(|t| t.steps > 0), "supervisor {supervisor}: no non-tip contact");
+        if supervisor {
+            assert!(
+                !matches!(sim.supervisor().phase(), detumble::sim::supervisor::Phase::Watching),
+                "the non-tip trigger did not fire"
+            );
+        }
+        assert_eq!(n, 0, "non-tip contact (supervisor {supervisor}): {n} allocations");
+    }
 }

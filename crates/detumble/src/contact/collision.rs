@@ -426,7 +426,6 @@ pub fn solid_bound(solid: &Solid) -> f64 {
 /// when they cannot touch (the bounding spheres apart, or the supporting-plane bound
 /// positive), else `Ok(lower bound)` \[m\] and the narrow phase decides. `bound_center` is the shape's bounding-sphere centre (= the core's centre),
 /// world; `solid_center` the solid's centre, world; `solid_radius` its [`solid_bound`].
-#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn broad_phase(
     core: &WorldCore,
@@ -437,17 +436,32 @@ pub fn broad_phase(
     solid_radius: f64,
 ) -> std::result::Result<f64, f64> {
     let c = core.center();
-    let apart = (c - world_from_solid.trans).norm() - bound_radius - solid_radius;
+    let apart = spheres_apart(&c, bound_radius, &world_from_solid.trans, solid_radius);
     if apart > 0.0 {
         return Err(apart);
     }
-    let pc = point_sdf(&c, world_from_solid, solid);
-    let lower = pc.gap - core.spread(&pc.normal) - radius;
+    let lower = plane_bound(core, &c, radius, world_from_solid, solid);
     if lower > 0.0 {
         Err(lower)
     } else {
         Ok(lower)
     }
+}
+
+/// Distance between two spheres (centres \[m\], radii \[m\]): a lower bound of the gap of what
+/// they bound \[m\].
+#[inline]
+pub fn spheres_apart(c1: &Vec3, r1: f64, c2: &Vec3, r2: f64) -> f64 {
+    (c1 - c2).norm() - r1 - r2
+}
+
+/// The supporting-plane lower bound of the gap of `core` swept by `radius` \[m\] against
+/// `solid`: `sdf(c) - spread(g) - radius` at the core's centre `c` (world) with `g` the
+/// subgradient there \[m\].
+#[inline]
+pub fn plane_bound(core: &WorldCore, c: &Vec3, radius: f64, world_from_solid: &Transform, solid: &Solid) -> f64 {
+    let pc = point_sdf(c, world_from_solid, solid);
+    pc.gap - core.spread(&pc.normal) - radius
 }
 
 /// What one shape's non-tip contacts amounted to over a run (updated after every plant step,

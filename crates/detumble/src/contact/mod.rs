@@ -237,33 +237,37 @@ impl ContactModel {
         for (s, shape) in self.shapes.iter().enumerate() {
             let k = n_tips + s;
             let x = &robot_world_from_body[shape.body];
-            let core = shape.core.to_world(x);
-            // broad phase, then the exact gap of each part that may touch; the deepest wins
+            let c = x.act_point(&shape.bound_center);
+            // the world core only once a part's bounding sphere reaches the shape's
+            let mut core: Option<collision::WorldCore> = None;
+            // broad phase (`collision::broad_phase`), then the exact gap of each part that may
+            // touch; the deepest wins
             let mut best = detect::Proximity { gap: f64::INFINITY, point: Vec3::zeros(), normal: Vec3::zeros() };
             let mut best_part = 0;
             let mut lower = f64::INFINITY;
             for (b, part) in self.parts.iter().enumerate() {
-                let world_from_part = world_from_target.compose(&Transform::from_translation(part.center));
-                match collision::broad_phase(
-                    &core,
-                    shape.radius,
-                    shape.bound_radius,
-                    &world_from_part,
-                    &part.solid,
-                    self.part_bounds[b],
-                ) {
-                    Err(lb) => lower = lower.min(lb),
-                    Ok(_) => {
-                        let p = collision::shape_solid(&core, shape.radius, &world_from_part, &part.solid);
-                        if p.gap < best.gap {
-                            best = p;
-                            best_part = b;
-                        }
-                    }
+                // = world_from_target.compose(&Transform::from_translation(part.center))
+                let world_from_part = Transform::new(world_from_target.rot, world_from_target.act_point(&part.center));
+                let apart =
+                    collision::spheres_apart(&c, shape.bound_radius, &world_from_part.trans, self.part_bounds[b]);
+                if apart > 0.0 {
+                    lower = lower.min(apart);
+                    continue;
+                }
+                let core = core.get_or_insert_with(|| shape.core.to_world(x));
+                let lb = collision::plane_bound(core, &c, shape.radius, &world_from_part, &part.solid);
+                if lb > 0.0 {
+                    lower = lower.min(lb);
+                    continue;
+                }
+                let p = collision::shape_solid(core, shape.radius, &world_from_part, &part.solid);
+                if p.gap < best.gap {
+                    best = p;
+                    best_part = b;
                 }
             }
             let rec = &mut records[k];
-            if !(best.gap < 0.0) {
+            if best.gap >= 0.0 || best.gap.is_nan() {
                 *rec = ContactRecord { gap: best.gap.min(lower), ..Default::default() };
                 continue;
             }
