@@ -14,12 +14,15 @@
 //! 4. **Newton's third law**: a penetrating shaft's wrench on its body and the target's sum to
 //!    zero (1e-12 relative), the force is the normal law's `k delta` along the normal (1e-9),
 //!    and its moment is that of a force at the contact point.
-//! 5. **Broad phase** (proptest, 3,000 cases): its lower bound never exceeds the exact gap
-//!    (1e-9 m), so it never skips a pair the narrow phase finds touching.
+//! 5. **Broad phase** (proptest, 3,000 cases of random shapes, parts and poses): its lower
+//!    bound never exceeds the exact gap (1e-9 m, the narrow phase's tolerance), so it never
+//!    skips a pair the narrow phase finds touching; its point query matches the independent
+//!    signed distance (1e-12 m). A seeded run of the same generator checks that the cases
+//!    cover both outcomes (>= 10 % touching, >= 10 % skipped).
 //! 6. **Validation**: every `[collision]` field; errors name it.
 
 use detumble::contact::collision::{
-    broad_phase, point_sdf, shape_solid, solid_bound, Core, Shape, ShapeId, WorldCore, TOLERANCE,
+    broad_phase, point_sdf, sdf_local, shape_solid, solid_bound, Core, Shape, ShapeId, WorldCore, TOLERANCE,
 };
 use detumble::contact::{
     CollisionParams, ContactMemory, ContactModel, ContactParams, ContactRecord, FrictionLaw, NormalLaw,
@@ -36,7 +39,7 @@ fn rand_vec(rng: &mut Rng, s: f64) -> Vec3 {
 
 /// Independent signed distance of a local point to a box (half-extents `h`) or a cylinder
 /// (radius `r`, half-length `h`, axis z): the closed forms `|max(q, 0)| + min(max q, 0)`.
-fn sdf_local(p: &Vec3, solid: &Solid) -> f64 {
+fn sdf_local_ref(p: &Vec3, solid: &Solid) -> f64 {
     match *solid {
         Solid::Box { half } => {
             let q = p.abs() - half;
@@ -51,7 +54,7 @@ fn sdf_local(p: &Vec3, solid: &Solid) -> f64 {
 }
 
 fn sdf(p: &Vec3, x: &Transform, solid: &Solid) -> f64 {
-    sdf_local(&x.act_inv_point(p), solid)
+    sdf_local_ref(&x.act_inv_point(p), solid)
 }
 
 fn rand_solid(rng: &mut Rng) -> Solid {
@@ -258,27 +261,40 @@ fn newtons_third_law_of_a_shaft() {
     assert!(r.friction_force.norm() > 0.0 && r.friction_force.norm() <= 0.3 * r.normal_force * (1.0 + 1e-12));
 }
 
-fn core_strategy() -> impl Strategy<Value = (u64, usize)> {
-    (any::<u64>(), 0usize..3)
+/// A random shape on a body: capsule, rounded disc or box, in the body frame.
+fn rand_shape(rng: &mut Rng, kind: usize) -> Shape {
+    let c = rand_vec(rng, 0.3);
+    let r = rng.range(0.0, 0.1);
+    let core = match kind {
+        0 => {
+            let d = rng.unit_vector() * rng.range(0.0, 2.0);
+            Core::Segment { a: c - d * 0.5, b: c + d * 0.5 }
+        }
+        1 => Shape::disc_core(c, rng.unit_vector(), rng.range(0.0, 0.6)),
+        _ => Core::Cuboid {
+            center: c,
+            half: Vec3::new(rng.range(0.01, 0.5), rng.range(0.01, 0.5), rng.range(0.01, 0.5)),
+        },
+    };
+    Shape::new(ShapeId::Base, 0, core, if kind == 2 { 0.0 } else { r })
 }
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 3000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn broad_phase_never_skips_a_contact((seed, kind) in core_strategy()) {
+    fn broad_phase_never_skips_a_contact(seed in any::<u64>(), kind in 0usize..3) {
         let mut rng = Rng::new(seed);
-        let solid = rand_solid(&mut rng);
-        let x = Transform::new(rng.rotation(), rand_vec(&mut rng, 0.3));
-        let core = rand_core(&mut rng, kind);
-        let r = rng.range(0.0, 0.1);
-        let bound = match core {
-            WorldCore::Segment { a, b } => 0.5 * (b - a).norm(),
-            WorldCore::Disc { radius, .. } => radius,
-            WorldCore::Cuboid { half, .. } => half.norm(),
-        } + r;
-        let exact = shape_solid(&core, r, &x, &solid);
-        let lower = match broad_phase(&core, r, bound, &x, &solid, solid_bound(&solid)) {
+        let shape = rand_shape(&mut rng, kind);
+        let part = Part { center: rand_vec(&mut rng, 0.5), solid: rand_solid(&mut rng) };
+        let x_target = Transform::new(rng.rotation(), rand_vec(&mut rng, 0.3));
+        let x_body = Transform::new(rng.rotation(), rand_vec(&mut rng, 1.0));
+        let world_from_part = x_target.compose(&Transform::from_translation(part.center));
+        let core = shape.core.to_world(&x_body);
+        let exact = shape_solid(&core, shape.radius, &world_from_part, &part.solid);
+        let c_target = x_target.act_inv_point(&x_body.act_point(&shape.bound_center));
+        let bp = broad_phase(&shape, &c_target, &x_target.rot, &x_body.rot, &part, solid_bound(&part.solid));
+        let lower = match bp {
             Ok(lb) => lb,
             Err(lb) => {
                 prop_assert!(lb > 0.0);
@@ -286,10 +302,12 @@ proptest! {
                 lb
             }
         };
+        // the bound is a lower bound of the exact gap (to the narrow phase's 0.5e-9 m)
         prop_assert!(lower <= exact.gap + 1e-9, "lower bound {lower} above the gap {}", exact.gap);
-        // and the point SDF agrees with the independent one
-        let c = rand_vec(&mut rng, 1.5);
-        prop_assert!((point_sdf(&c, &x, &solid).gap - sdf(&c, &x, &solid)).abs() < 1e-12);
+        // the broad phase's point query agrees with the independent signed distance
+        let p = rand_vec(&mut rng, 1.5);
+        prop_assert!((sdf_local(&p, &part.solid).0 - sdf_local_ref(&p, &part.solid)).abs() < 1e-12);
+        prop_assert!((point_sdf(&p, &world_from_part, &part.solid).gap - sdf(&p, &world_from_part, &part.solid)).abs() < 1e-12);
     }
 }
 
@@ -323,4 +341,27 @@ fn validation_names_the_field() {
     }
     let e = detumble::sim::parse::parse_scenario("[collision]\nlink_radus = 0.1\n", "x.toml", &[]).unwrap_err();
     assert!(e.to_string().contains("link_radus"), "{e}");
+}
+
+/// The property test's distribution is not vacuous: of 3,000 seeded cases of the same
+/// generator, at least 10 % touch and at least 10 % are skipped by the broad phase.
+#[test]
+fn broad_phase_cases_cover_contacts_and_skips() {
+    let mut rng = Rng::new(77);
+    let (mut touching, mut skipped) = (0, 0);
+    for case in 0..3000 {
+        let shape = rand_shape(&mut rng, case % 3);
+        let part = Part { center: rand_vec(&mut rng, 0.5), solid: rand_solid(&mut rng) };
+        let x_target = Transform::new(rng.rotation(), rand_vec(&mut rng, 0.3));
+        let x_body = Transform::new(rng.rotation(), rand_vec(&mut rng, 1.0));
+        let world_from_part = x_target.compose(&Transform::from_translation(part.center));
+        let exact = shape_solid(&shape.core.to_world(&x_body), shape.radius, &world_from_part, &part.solid);
+        let c_target = x_target.act_inv_point(&x_body.act_point(&shape.bound_center));
+        let bp = broad_phase(&shape, &c_target, &x_target.rot, &x_body.rot, &part, solid_bound(&part.solid));
+        touching += usize::from(exact.gap < 0.0);
+        skipped += usize::from(bp.is_err());
+        assert!(bp.is_ok() || exact.gap >= 0.0, "case {case}: skipped a contact");
+    }
+    println!("{touching} touching, {skipped} skipped of 3000");
+    assert!(touching >= 300 && skipped >= 300, "{touching} touching, {skipped} skipped");
 }

@@ -26,10 +26,11 @@
 //! is the depth of the shape's deepest point inside the target, which is smaller than the
 //! translational penetration depth (same order), as a separating-axis test would give it.
 //!
-//! **Broad phase** ([`broad_phase`]): a world bounding sphere per shape against a bounding sphere
-//! per target part, then the supporting-plane lower bound `sdf(c) - max over the core of
-//! g.(p - c) - r` at the shape's bounding-sphere centre `c` (valid for every convex `sdf`): a
-//! pair goes to the narrow phase only if both allow contact.
+//! **Broad phase** ([`broad_phase`]): a bounding sphere per shape against a bounding sphere per
+//! target part, then the supporting-plane lower bound `sdf(c) - max over the core of
+//! g.(p - c) - r` at the shape's bounding-sphere centre `c` (valid for every convex `sdf`), both
+//! in the target's frame with one point query ([`sdf_local`]): a pair goes to the narrow phase
+//! only if both allow contact.
 
 use super::detect::{sphere_solid, Proximity};
 use crate::error::{num, Error, Result};
@@ -290,27 +291,6 @@ impl Core {
     }
 }
 
-impl WorldCore {
-    /// `max over the core of n.(p - c)` for its centre `c` (midpoint, disc or box centre) \[m\].
-    #[inline]
-    pub fn spread(&self, n: &Vec3) -> f64 {
-        match self {
-            WorldCore::Segment { a, b } => 0.5 * n.dot(&(b - a)).abs(),
-            WorldCore::Disc { u, w, radius, .. } => radius * n.dot(u).hypot(n.dot(w)),
-            WorldCore::Cuboid { axes, half, .. } => (0..3).map(|k| half[k] * n.dot(&axes.column(k)).abs()).sum(),
-        }
-    }
-
-    /// Its centre (segment midpoint, disc or box centre), world \[m\].
-    #[inline]
-    pub fn center(&self) -> Vec3 {
-        match self {
-            WorldCore::Segment { a, b } => (a + b) * 0.5,
-            WorldCore::Disc { center, .. } | WorldCore::Cuboid { center, .. } => *center,
-        }
-    }
-}
-
 /// The signed distance of the point `p` (world) to `solid` at `world_from_solid`, with the
 /// closest surface point and the outward normal there (a subgradient of the signed distance).
 #[inline]
@@ -422,46 +402,92 @@ pub fn solid_bound(solid: &Solid) -> f64 {
     }
 }
 
-/// Broad phase of one shape against one target solid: `Err(lower bound > 0)` of the gap \[m\]
+/// Signed distance of a point `p` in a solid's own frame \[m\] and a unit subgradient there
+/// (the outward normal of the nearest surface point, own frame): the broad phase's cheap point
+/// query (no world point), the same regions as [`super::detect::sphere_solid`].
+#[inline]
+pub fn sdf_local(p: &Vec3, solid: &Solid) -> (f64, Vec3) {
+    match *solid {
+        Solid::Box { half } => {
+            let q = Vec3::new(p.x.clamp(-half.x, half.x), p.y.clamp(-half.y, half.y), p.z.clamp(-half.z, half.z));
+            let d = p - q;
+            let dist = d.norm();
+            if dist > 0.0 {
+                return (dist, d / dist);
+            }
+            let depth = [half.x - p.x.abs(), half.y - p.y.abs(), half.z - p.z.abs()];
+            let k = if depth[0] <= depth[1] && depth[0] <= depth[2] {
+                0
+            } else if depth[1] <= depth[2] {
+                1
+            } else {
+                2
+            };
+            let mut n = Vec3::zeros();
+            n[k] = if p[k] >= 0.0 { 1.0 } else { -1.0 };
+            (-depth[k], n)
+        }
+        Solid::Cylinder { radius, half_length } => {
+            let rho = p.x.hypot(p.y);
+            let (ux, uy) = if rho > 0.0 { (p.x / rho, p.y / rho) } else { (1.0, 0.0) };
+            let (dr, dz) = (rho - radius, p.z.abs() - half_length);
+            let sz = if p.z >= 0.0 { 1.0 } else { -1.0 };
+            if dr > 0.0 || dz > 0.0 {
+                let (a, b) = (dr.max(0.0), dz.max(0.0));
+                let dist = a.hypot(b);
+                (dist, Vec3::new(ux * a / dist, uy * a / dist, sz * b / dist))
+            } else if dr >= dz {
+                (dr, Vec3::new(ux, uy, 0.0))
+            } else {
+                (dz, Vec3::new(0.0, 0.0, sz))
+            }
+        }
+    }
+}
+
+impl Shape {
+    /// `max over the core of n.(p - c)` for a unit vector `n` in the body frame, `c` the
+    /// bounding-sphere centre \[m\].
+    #[inline]
+    pub fn spread_body(&self, n: &Vec3) -> f64 {
+        match self.core {
+            Core::Segment { a, b } => 0.5 * n.dot(&(b - a)).abs(),
+            Core::Disc { u, w, radius, .. } => radius * n.dot(&u).hypot(n.dot(&w)),
+            Core::Cuboid { half, .. } => half.x * n.x.abs() + half.y * n.y.abs() + half.z * n.z.abs(),
+        }
+    }
+}
+
+/// Broad phase of one shape against one target part: `Err(lower bound > 0)` of the gap \[m\]
 /// when they cannot touch (the bounding spheres apart, or the supporting-plane bound
-/// positive), else `Ok(lower bound)` \[m\] and the narrow phase decides. `bound_center` is the shape's bounding-sphere centre (= the core's centre),
-/// world; `solid_center` the solid's centre, world; `solid_radius` its [`solid_bound`].
+/// `sdf(c) - max over the core of g.(p - c) - r` at the shape's bounding-sphere centre `c`
+/// positive; valid as `sdf` is convex), else `Ok(lower bound)` \[m\] and the narrow phase
+/// decides. `c_target`: `c` in the target body frame \[m\]; `target_rot`, `body_rot`: the
+/// target's and the shape's body's world rotations; `part_bound`: the part's [`solid_bound`]
+/// \[m\].
 #[inline]
 pub fn broad_phase(
-    core: &WorldCore,
-    radius: f64,
-    bound_radius: f64,
-    world_from_solid: &Transform,
-    solid: &Solid,
-    solid_radius: f64,
+    shape: &Shape,
+    c_target: &Vec3,
+    target_rot: &Mat3,
+    body_rot: &Mat3,
+    part: &crate::target::Part,
+    part_bound: f64,
 ) -> std::result::Result<f64, f64> {
-    let c = core.center();
-    let apart = spheres_apart(&c, bound_radius, &world_from_solid.trans, solid_radius);
+    // the part's frame is the target's, shifted to its centre
+    let p = c_target - part.center;
+    let apart = p.norm() - shape.bound_radius - part_bound;
     if apart > 0.0 {
         return Err(apart);
     }
-    let lower = plane_bound(core, &c, radius, world_from_solid, solid);
+    let (sd, n_part) = sdf_local(&p, &part.solid);
+    let n_body = body_rot.tr_mul(&(target_rot * n_part));
+    let lower = sd - shape.spread_body(&n_body) - shape.radius;
     if lower > 0.0 {
         Err(lower)
     } else {
         Ok(lower)
     }
-}
-
-/// Distance between two spheres (centres \[m\], radii \[m\]): a lower bound of the gap of what
-/// they bound \[m\].
-#[inline]
-pub fn spheres_apart(c1: &Vec3, r1: f64, c2: &Vec3, r2: f64) -> f64 {
-    (c1 - c2).norm() - r1 - r2
-}
-
-/// The supporting-plane lower bound of the gap of `core` swept by `radius` \[m\] against
-/// `solid`: `sdf(c) - spread(g) - radius` at the core's centre `c` (world) with `g` the
-/// subgradient there \[m\].
-#[inline]
-pub fn plane_bound(core: &WorldCore, c: &Vec3, radius: f64, world_from_solid: &Transform, solid: &Solid) -> f64 {
-    let pc = point_sdf(c, world_from_solid, solid);
-    pc.gap - core.spread(&pc.normal) - radius
 }
 
 /// What one shape's non-tip contacts amounted to over a run (updated after every plant step,

@@ -237,29 +237,22 @@ impl ContactModel {
         for (s, shape) in self.shapes.iter().enumerate() {
             let k = n_tips + s;
             let x = &robot_world_from_body[shape.body];
-            let c = x.act_point(&shape.bound_center);
-            // the world core only once a part's bounding sphere reaches the shape's
+            let c_target = world_from_target.act_inv_point(&x.act_point(&shape.bound_center));
+            // the world core only once a part may touch
             let mut core: Option<collision::WorldCore> = None;
-            // broad phase (`collision::broad_phase`), then the exact gap of each part that may
-            // touch; the deepest wins
+            // broad phase, then the exact gap of each part that may touch; the deepest wins
             let mut best = detect::Proximity { gap: f64::INFINITY, point: Vec3::zeros(), normal: Vec3::zeros() };
             let mut best_part = 0;
             let mut lower = f64::INFINITY;
             for (b, part) in self.parts.iter().enumerate() {
-                // = world_from_target.compose(&Transform::from_translation(part.center))
-                let world_from_part = Transform::new(world_from_target.rot, world_from_target.act_point(&part.center));
-                let apart =
-                    collision::spheres_apart(&c, shape.bound_radius, &world_from_part.trans, self.part_bounds[b]);
-                if apart > 0.0 {
-                    lower = lower.min(apart);
-                    continue;
-                }
-                let core = core.get_or_insert_with(|| shape.core.to_world(x));
-                let lb = collision::plane_bound(core, &c, shape.radius, &world_from_part, &part.solid);
-                if lb > 0.0 {
+                if let Err(lb) =
+                    collision::broad_phase(shape, &c_target, &world_from_target.rot, &x.rot, part, self.part_bounds[b])
+                {
                     lower = lower.min(lb);
                     continue;
                 }
+                let core = core.get_or_insert_with(|| shape.core.to_world(x));
+                let world_from_part = world_from_target.compose(&Transform::from_translation(part.center));
                 let p = collision::shape_solid(core, shape.radius, &world_from_part, &part.solid);
                 if p.gap < best.gap {
                     best = p;
