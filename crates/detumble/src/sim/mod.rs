@@ -25,6 +25,7 @@ mod integrator;
 pub mod state;
 mod access;
 mod arm_dynamics;
+mod shapes;
 pub mod supervisor;
 
 pub use external::{ExternalController, Observation};
@@ -33,8 +34,8 @@ pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 pub use supervisor::{SupervisorParams, Trigger};
 
-use crate::contact::collision::{Core, ShapeTally};
-use crate::contact::{ContactMemory, ContactModel, ContactRecord, Shape, ShapeId, Tip};
+use crate::contact::collision::ShapeTally;
+use crate::contact::{ContactMemory, ContactModel, ContactRecord};
 use crate::control::base_hold::BaseHold;
 use crate::control::reference::Quintic;
 use crate::dynamics::{forward_kinematics, reduced_dynamics, Data};
@@ -210,7 +211,7 @@ impl Simulation {
         let red = model.reduction();
         let mut rdata = Data::new(model);
         let tdata = Data::new(&target.model);
-        let contact = contact_model(&scenario, &robot, &target)?;
+        let contact = shapes::contact_model(&scenario, &robot, &target)?;
         let world_from_target0 = placement::target_pose0(&target);
         let q = placement::initial_configuration(&scenario, &robot, &target, &world_from_target0, &mut rdata)?;
         let v = vec![0.0; red.nv()];
@@ -387,62 +388,6 @@ impl Simulation {
             _ => StopReason::Duration,
         }))
     }
-}
-
-/// The contact model: three tips per arm against the target's parts (body and panels), and,
-/// with `[collision]` enabled, the robot's other shapes ([`robot_shapes`]).
-fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<ContactModel> {
-    let eff = &robot.effector;
-    let mut tips = Vec::new();
-    for arm in &robot.arms {
-        for &f in &arm.fingers {
-            tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
-        }
-    }
-    let shapes = if scenario.collision.enabled { robot_shapes(robot, &scenario.collision) } else { Vec::new() };
-    let model = ContactModel::new(scenario.contact, tips, target.parts())?.with_shapes(shapes);
-    // the integrators' contact-event mask has one bit per record
-    if model.n_records() > 64 {
-        return Err(Error::InvalidParameter {
-            field: "collision".into(),
-            reason: format!("{} contact records, at most 64", model.n_records()),
-        });
-    }
-    Ok(model)
-}
-
-/// The robot's non-tip collision shapes (`docs/contact.md`, "Robot collision shapes"): per arm
-/// the four links (capsules joint to joint, link 4 to the wrist centre), the palm and the drive
-/// wheel (rounded discs normal to the hand axis, at the finger hinges and at `x_c`), the three
-/// finger shafts (capsules hinge to tip centre); then the base box.
-pub(crate) fn robot_shapes(robot: &Robot, c: &crate::contact::CollisionParams) -> Vec<Shape> {
-    let (ap, hp) = (&robot.params.arm, &robot.params.hand);
-    let mut shapes = Vec::new();
-    for (a, idx) in robot.arms.iter().enumerate() {
-        let arm = a as u8 + 1;
-        for k in 0..4 {
-            let l = ap.link_lengths[k] + if k == 3 { ap.wrist_offset } else { 0.0 };
-            let core = Core::Segment { a: Vec3::zeros(), b: Vec3::new(l, 0.0, 0.0) };
-            shapes.push(Shape::new(ShapeId::Link { arm, link: k as u8 + 1 }, idx.joint_bodies[k], core, c.link_radius));
-        }
-        let (r, rp) = (0.5 * c.palm_thickness, c.palm_radius);
-        shapes.push(Shape::new(ShapeId::Palm { arm }, idx.palm, Shape::disc_core(Vec3::zeros(), Vec3::x(), rp - r), r));
-        let (r, rw) = (0.5 * c.wheel_thickness, hp.r0);
-        shapes.push(Shape::new(
-            ShapeId::Wheel { arm },
-            idx.wheel,
-            Shape::disc_core(Vec3::zeros(), Vec3::x(), rw - r),
-            r,
-        ));
-        for (p, &f) in idx.fingers.iter().enumerate() {
-            let core = Core::Segment { a: Vec3::zeros(), b: Vec3::new(hp.finger_length, 0.0, 0.0) };
-            shapes.push(Shape::new(ShapeId::FingerShaft { arm, finger: p as u8 }, f, core, c.finger_radius));
-        }
-    }
-    let base = robot.model.body_index("base").expect("the base body");
-    let half = Vec3::from(robot.params.base.size) * 0.5;
-    shapes.push(Shape::new(ShapeId::Base, base, Core::Cuboid { center: Vec3::zeros(), half }, 0.0));
-    shapes
 }
 
 fn normalize4(q: &mut [f64]) {
