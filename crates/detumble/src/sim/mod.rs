@@ -25,6 +25,7 @@ mod integrator;
 pub mod state;
 mod access;
 mod arm_dynamics;
+mod shapes;
 pub mod supervisor;
 
 pub use external::{ExternalController, Observation};
@@ -33,7 +34,8 @@ pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 pub use supervisor::{SupervisorParams, Trigger};
 
-use crate::contact::{ContactMemory, ContactModel, ContactRecord, Tip};
+use crate::contact::collision::ShapeTally;
+use crate::contact::{ContactMemory, ContactModel, ContactRecord};
 use crate::control::base_hold::BaseHold;
 use crate::control::reference::Quintic;
 use crate::dynamics::{forward_kinematics, reduced_dynamics, Data};
@@ -188,6 +190,8 @@ pub struct Simulation {
     ctl: Control,
     integrator: Integrator,
     supervisor: supervisor::Supervisor,
+    /// non-tip contacts so far, one per `setup.contact.shapes` entry
+    non_tip: Vec<ShapeTally>,
 }
 
 pub(crate) fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -209,7 +213,7 @@ impl Simulation {
         let red = model.reduction();
         let mut rdata = Data::new(model);
         let tdata = Data::new(&target.model);
-        let contact = contact_model(&scenario, &robot, &target)?;
+        let contact = shapes::contact_model(&scenario, &robot, &target)?;
         let world_from_target0 = placement::target_pose0(&target);
         let q = placement::initial_configuration(&scenario, &robot, &target, &world_from_target0, &mut rdata)?;
         let v = vec![0.0; red.nv()];
@@ -241,6 +245,8 @@ impl Simulation {
         });
         let (nq, nv) = (red.nq(), red.nv());
         let n_tips = contact.tips.len();
+        let n_records = contact.n_records();
+        let non_tip = contact.shapes.iter().map(|s| ShapeTally::new(s.id)).collect();
         let ctl = &scenario.control;
         // continuous control evaluates the controllers at every plant step
         let control_every = if scenario.integrator.is_continuous() { 1 } else { (ctl.dt / scenario.dt).round() as u64 };
@@ -249,7 +255,7 @@ impl Simulation {
         let xc_schedule =
             Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
         let integrator = Integrator::new(scenario.integrator, nq, nv, &arms, scenario.mass_matrix_refresh as usize);
-        let contacts = || Contacts { records: vec![ContactRecord::default(); n_tips], wrench: Force::ZERO };
+        let contacts = || Contacts { records: vec![ContactRecord::default(); n_records], wrench: Force::ZERO };
         let supervisor = supervisor::Supervisor::new(
             scenario.supervisor,
             scenario.impedance.force_ref,
@@ -262,7 +268,7 @@ impl Simulation {
                 steps: 0,
                 qt: target.q0,
                 vt: target.v0,
-                memory: ContactMemory::new(n_tips),
+                memory: ContactMemory::new(n_records),
                 contact_mask: 0,
                 q,
                 v,
@@ -281,6 +287,7 @@ impl Simulation {
             ctl: Control { arms, external: None, observation: Observation::new(n_tips), dynamics, release: None },
             integrator,
             supervisor,
+            non_tip,
             setup: Setup {
                 target_body: crate::dynamics::FreeBody::of(&target.model),
                 scenario,
@@ -329,6 +336,10 @@ impl Simulation {
         self.setup.contact.advance_memory(&self.contacts.records, &mut p.memory, dt);
         p.steps += 1;
         p.t = p.steps as f64 * dt;
+        let n_tips = self.setup.contact.tips.len();
+        for (tally, rec) in self.non_tip.iter_mut().zip(&self.contacts.records[n_tips..]) {
+            tally.count(rec, p.t);
+        }
         self.supervise();
         Ok(())
     }
@@ -389,18 +400,6 @@ impl Simulation {
             _ => StopReason::Duration,
         }))
     }
-}
-
-/// The contact model: three tips per arm against the target's parts (body and panels).
-fn contact_model(scenario: &Scenario, robot: &Robot, target: &Target) -> Result<ContactModel> {
-    let eff = &robot.effector;
-    let mut tips = Vec::new();
-    for arm in &robot.arms {
-        for &f in &arm.fingers {
-            tips.push(Tip { body: f, center_body: Vec3::new(eff.finger_length, 0.0, 0.0), radius: eff.tip_radius });
-        }
-    }
-    ContactModel::new(scenario.contact, tips, target.parts())
 }
 
 fn normalize4(q: &mut [f64]) {
