@@ -71,7 +71,7 @@ def main():
     print(f"mujoco {mujoco.__version__}: {os.path.basename(xml)} nv={nv}, {ncon} contacts at t=0, dt=1 ms")
     print(f"  mj_step Euler: {euler:6.1f} s per 900 s simulated (measured over {args.steps} steps, best of 3)")
     print(f"  mj_step RK4:   {rk4:6.1f} s per 900 s simulated (measured over {args.steps // 4} steps, best of 3)")
-    print(f"detumble run sim2_smc (900 s, 22 DOF, 6 tip contacts, controllers, 100 Hz CSV): {ours:6.1f} s wall")
+    print(f"detumble run sim2_smc (900 s, 22 DOF, 6 tip contacts, controllers, default outputs): {ours:6.1f} s wall")
     print(f"ratio detumble / MuJoCo Euler = {ours / euler:.2f}, / MuJoCo RK4 = {ours / rk4:.2f}")
 
 

@@ -7,7 +7,8 @@
 For every case id present in both (or the ids given), prints its status in A and B, whether the
 outcome class is the same, and per metric the relative change |b - a| / max(|a|, |b|) (0 when
 both are 0; blank when either is missing or NaN). The last line gives the largest change per
-metric and the number of class changes. The outcome class is the status, with `duration` split
+metric and the number of class changes. The metric `release_t` is the supervisor's trigger time,
+read from the message. The outcome class is the status, with `duration` split
 by tools/sweep_outcomes.py's rules (lost contact, funnel clamps, still braking).
 """
 import argparse
@@ -21,6 +22,12 @@ from sweep_outcomes import classify  # noqa: E402
 
 
 def number(row, key):
+    if key == "release_t":
+        # the supervisor's trigger time, from the message `released at t = T s: ...`
+        m = row.get("message", "")
+        if m.startswith("released at t = "):
+            return float(m[len("released at t = "):].split(" ", 1)[0])
+        return float("nan")
     try:
         return float(row[key])
     except (KeyError, ValueError, TypeError):
@@ -32,7 +39,7 @@ def main():
     ap.add_argument("a")
     ap.add_argument("b")
     ap.add_argument("--ids", default="")
-    ap.add_argument("--metrics", default="simulated_time,final_omega,angular_deceleration,time_to_stop,normal_force_mean[0],normal_force_mean[1],torque_y_peak")
+    ap.add_argument("--metrics", default="release_t,simulated_time,final_omega,angular_deceleration,time_to_stop,normal_force_mean[0],normal_force_mean[1],torque_y_peak")
     ap.add_argument("--lost-duty", type=float, default=0.5)
     args = ap.parse_args()
     rows = []

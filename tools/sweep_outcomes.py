@@ -2,7 +2,7 @@
 """Outcomes of a sweep by cause, as a Markdown table (standard library only).
 
     python3 tools/sweep_outcomes.py OUT/NAME/results.csv [--by control.law.kind]
-        [--lost-duty 0.5] [--stop-time-quantiles]
+        [--lost-duty 0.5] [--reasons]
 
 Every case is put in one class:
   detumbled        the run reached stop_omega_deg (its simulated_time is the time to stop)
@@ -21,6 +21,17 @@ import argparse
 import csv
 import statistics
 import sys
+
+# the supervisor's release reasons, by the start of their message (sim/supervisor.rs)
+REASONS = [
+    ("normal force", "normal force on effector"),
+    ("impedance limit", "impedance adjustment"),
+    ("drive limit", "drive x_c"),
+    ("funnel clamps", "funnel clamp events"),
+    ("drift", "target drifted"),
+    ("actuator limits", "arm "),
+    ("non-tip contact", "non-tip contact"),
+]
 
 CLASSES = ["detumbled", "released", "diverged", "lost contact", "funnel clamps", "still braking"]
 
@@ -58,6 +69,7 @@ def main():
     ap.add_argument("results")
     ap.add_argument("--by", default=None, help="a column to group by (e.g. control.law.kind)")
     ap.add_argument("--lost-duty", type=float, default=0.5, help="contact duty below which contact counts as lost [-]")
+    ap.add_argument("--reasons", action="store_true", help="also a table of the release reasons")
     args = ap.parse_args()
     with open(args.results, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -80,6 +92,19 @@ def main():
         regular = counts["detumbled"] + counts["still braking"]
         cells = [key, str(len(rs))] + [share(counts[c]) for c in CLASSES] + [share(regular), med, p90]
         print("| " + " | ".join(cells) + " |")
+    if args.reasons:
+        print()
+        head = [args.by or "cases", "released"] + [r[0] for r in REASONS] + ["other"]
+        print("| " + " | ".join(head) + " |")
+        print("|" + "---|" * len(head))
+        for key, rs in groups.items():
+            rel = [r for r in rs if r["status"] == "released"]
+            counts = [0] * (len(REASONS) + 1)
+            for r in rel:
+                why = r.get("message", "").split(": ", 1)[-1]
+                k = next((i for i, (_, start) in enumerate(REASONS) if why.startswith(start)), len(REASONS))
+                counts[k] += 1
+            print("| " + " | ".join([key, str(len(rel))] + [str(c) for c in counts]) + " |")
 
 
 if __name__ == "__main__":

@@ -233,6 +233,8 @@ pub struct Target {
     pub q0: [f64; 7],
     /// Initial velocity `[omega_body; v_body]` [rad/s, m/s].
     pub v0: [f64; 6],
+    /// The model's Newton-Euler constants (body frame), for its forward dynamics without ABA.
+    pub free_body: Option<crate::dynamics::FreeBody>,
 }
 
 impl TargetParams {
@@ -320,6 +322,7 @@ impl TargetParams {
         // body-frame linear velocity of the body origin
         let vb = rot.transpose() * Vec3::from(self.velocity);
         Ok(Target {
+            free_body: crate::dynamics::FreeBody::of(&model),
             model,
             shape,
             half_size: half,

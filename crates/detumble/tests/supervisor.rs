@@ -105,13 +105,17 @@ fn drift_trigger_fires_on_a_tiny_distance() {
 
 #[test]
 fn actuator_trigger_fires_when_the_limits_are_too_small_to_hold_the_arm() {
-    // 0.05 N m on every joint and 0.05 N on the drive: the commands that hold the approach
-    // (e.g. ~42 N m on joint 1 at t = 0) sit at the limits from the start, so the trigger fires
-    // at 0.5 s, before any contact; with the default limits the paper's first 15 s never
-    // saturate (`normal_force_trigger_fires_on_a_tiny_multiple_and_releases` runs them)
+    // saturation_time = 0.5 s (off by default) with 0.05 N m on every joint and 0.05 N on the
+    // drive: the commands that hold the approach (e.g. ~42 N m on joint 1 at t = 0) sit at the
+    // limits from the start, so the trigger fires at 0.5 s, before any contact; with the
+    // default limits the paper's first 60 s never saturate (checked here too)
     let (stop, sim, rec) = run(short(
         10.0,
-        &["control.limits.joint_torque=[0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]", "control.limits.drive_force=0.05"],
+        &[
+            "supervisor.saturation_time=0.5",
+            "control.limits.joint_torque=[0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]",
+            "control.limits.drive_force=0.05",
+        ],
     ));
     match stop {
         StopReason::Released { reason: Trigger::ActuatorLimit { arm: 1, dof }, t, .. } => {
@@ -121,11 +125,15 @@ fn actuator_trigger_fires_when_the_limits_are_too_small_to_hold_the_arm() {
         }
         other => panic!("expected an actuator release of arm 1, got {other:?}"),
     }
+    let (stop, _, _) =
+        run(Scenario::builtin("sim2_ppasmc", &["duration=60", "supervisor.saturation_time=0.5"]).unwrap());
+    assert_eq!(stop, StopReason::Duration);
 }
 
 #[test]
 fn actuator_saturation_is_watched_from_the_start_and_a_break_restarts_it() {
-    let mut s = Supervisor::new(SupervisorParams::default(), 0.4, [-0.1, 0.1], [0.05, 0.35]);
+    let params = SupervisorParams { saturation_time: 0.5, ..Default::default() };
+    let mut s = Supervisor::new(params, 0.4, [-0.1, 0.1], [0.05, 0.35]);
     let sat = |t: f64, on: bool| Inputs {
         touching: false,
         saturated: [if on { Some(1) } else { None }, None],

@@ -1,6 +1,6 @@
 //! Forward dynamics of one free rigid body: the Newton-Euler equations in body coordinates
 //! (RBDA §2.15), `f = I a + v x* I v`, with the body's spatial inertia inverted once. For a
-//! one-body tree with a free root joint this is what [`super::aba`] computes, without its
+//! one-body tree with a free root joint this is what [`super::aba()`] computes, without its
 //! per-call 6 x 6 factorization.
 
 use crate::math::{Force, Mat6, Motion, SpatialInertia, Vec6};

@@ -117,7 +117,7 @@ impl Forward<'_> {
     /// The target's body acceleration `[alpha; a]` at `(qt, vt)` under the contact wrench `f` (world,
     /// about the origin).
     pub(crate) fn target_acceleration(&mut self, qt: &[f64; 7], vt: &[f64; 6], f: &Force) -> [f64; 6] {
-        if let Some(b) = &self.setup.target_body {
+        if let Some(b) = &self.setup.target.free_body {
             return b.acceleration(qt, vt, f);
         }
         let at = aba(&self.setup.target.model, &mut self.work.tdata, qt, vt, &[0.0; 6], Some(std::slice::from_ref(f)));

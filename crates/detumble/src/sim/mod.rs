@@ -115,8 +115,6 @@ pub(crate) struct Setup {
     pub(crate) xc_schedule: Quintic,
     /// The base's station keeping, when the scenario holds the base.
     pub(crate) base_hold: Option<BaseHold>,
-    /// The target's Newton-Euler constants (its model is one free body).
-    pub(crate) target_body: Option<crate::dynamics::FreeBody>,
 }
 
 /// The state carried from one plant step to the next (the arms' control state aside).
@@ -288,17 +286,7 @@ impl Simulation {
             integrator,
             supervisor,
             non_tip,
-            setup: Setup {
-                target_body: crate::dynamics::FreeBody::of(&target.model),
-                scenario,
-                robot,
-                target,
-                contact,
-                control_every,
-                record_every,
-                xc_schedule,
-                base_hold,
-            },
+            setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
         })
     }
 

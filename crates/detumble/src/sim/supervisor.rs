@@ -57,7 +57,9 @@ pub struct SupervisorParams {
     /// Persistence of the drift trigger \[s\] (default 1).
     pub drift_time: f64,
     /// Actuator trigger: one arm with a joint torque or drive force command at its actuator
-    /// limit (`control.limits`; any of its DOFs) without a break for this long \[s\] (default 0.5). Watched from the
+    /// limit (`control.limits`; any of its DOFs) without a break for this long \[s\] (default
+    /// 1e9: off, because SMC under full pose following works through seconds of bang-bang
+    /// saturation on its way to contact; 0.5 is a useful setting otherwise). Watched from the
     /// start of the run, not only after first contact: an arm that cannot follow its references
     /// is aborted before its errors grow.
     pub saturation_time: f64,
@@ -90,7 +92,7 @@ impl Default for SupervisorParams {
             clamp_window: 2.0,
             drift: 0.1,
             drift_time: 1.0,
-            saturation_time: 0.5,
+            saturation_time: 1e9,
             backoff_distance: 0.1,
             backoff_speed: 0.05,
             open_time: 2.0,

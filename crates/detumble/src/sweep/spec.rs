@@ -125,7 +125,7 @@ pub struct Dispersion {
     /// about this axis (the scenario field's frame; none: the whole sphere).
     #[serde(default)]
     pub cone_axis: Option<[f64; 3]>,
-    /// `unit_vector`: the cap's half-angle about `cone_axis` [deg] (0 < angle <= 180).
+    /// `unit_vector`: the cap's half-angle about `cone_axis` \[deg\] (0 < angle <= 180).
     #[serde(default)]
     pub cone_half_angle_deg: Option<f64>,
 }
@@ -284,7 +284,7 @@ impl Dispersion {
                 match (self.cone_axis, self.cone_half_angle_deg) {
                     (None, None) => {}
                     (Some(a), Some(h)) => {
-                        if !(a.iter().map(|x| x * x).sum::<f64>().sqrt() > 1e-12) {
+                        if a.iter().map(|x| x * x).sum::<f64>().sqrt() <= 1e-12 || a.iter().any(|x| !x.is_finite()) {
                             return Err(bad(format!("{f}.cone_axis"), "must be a nonzero 3-vector"));
                         }
                         if !(h > 0.0 && h <= 180.0) {
