@@ -219,19 +219,7 @@ impl ContactModel {
                 continue;
             }
             rec.in_contact = true;
-            let v0 = if memory.impact_speed[k] > 0.0 { memory.impact_speed[k] } else { rec.penetration_rate.max(0.0) };
-            rec.normal_force = self.params.normal.force_with(-best.gap, rec.penetration_rate, v0, self.hc_factor);
-            let (ft, _, slipping) = self.params.friction.force(
-                rec.normal_force,
-                &rec.slip_velocity,
-                &memory.deflection[k],
-                memory.slipping[k],
-            );
-            rec.friction_force = ft;
-            rec.slipping = slipping;
-            let (on_tip, on_target) = wrench::action_reaction(&best.point, &rec.force_on_tip());
-            f_robot[tip.body] += on_tip;
-            *f_target += on_target;
+            self.press(k, rec, memory, &mut f_robot[tip.body], f_target);
         }
         let n_tips = self.tips.len();
         for (s, shape) in self.shapes.iter().enumerate() {
@@ -277,20 +265,30 @@ impl ContactModel {
             let vn = v_rel.dot(&best.normal);
             rec.penetration_rate = -vn;
             rec.slip_velocity = v_rel - best.normal * vn;
-            let v0 = if memory.impact_speed[k] > 0.0 { memory.impact_speed[k] } else { rec.penetration_rate.max(0.0) };
-            rec.normal_force = self.params.normal.force_with(-best.gap, rec.penetration_rate, v0, self.hc_factor);
-            let (ft, _, slipping) = self.params.friction.force(
-                rec.normal_force,
-                &rec.slip_velocity,
-                &memory.deflection[k],
-                memory.slipping[k],
-            );
-            rec.friction_force = ft;
-            rec.slipping = slipping;
-            let (on_body, on_target) = wrench::action_reaction(&best.point, &rec.force_on_tip());
-            f_robot[shape.body] += on_body;
-            *f_target += on_target;
+            self.press(k, rec, memory, &mut f_robot[shape.body], f_target);
         }
+    }
+
+    /// The forces of the touching record `rec` (record `k` of `memory`; its gap, point,
+    /// penetration rate and slip velocity set): the normal law, friction, and the pair of
+    /// wrenches (world, about the origin) added to its body's `f_body` and to `f_target`.
+    fn press(
+        &self,
+        k: usize,
+        rec: &mut ContactRecord,
+        memory: &ContactMemory,
+        f_body: &mut Force,
+        f_target: &mut Force,
+    ) {
+        let v0 = if memory.impact_speed[k] > 0.0 { memory.impact_speed[k] } else { rec.penetration_rate.max(0.0) };
+        rec.normal_force = self.params.normal.force_with(-rec.gap, rec.penetration_rate, v0, self.hc_factor);
+        let (ft, _, slipping) =
+            self.params.friction.force(rec.normal_force, &rec.slip_velocity, &memory.deflection[k], memory.slipping[k]);
+        rec.friction_force = ft;
+        rec.slipping = slipping;
+        let (on_body, on_target) = wrench::action_reaction(&rec.point, &rec.force_on_tip());
+        *f_body += on_body;
+        *f_target += on_target;
     }
 
     /// Advances the history by one step of `dt` \[s\] from the records of the state at the end of
