@@ -9,13 +9,13 @@ use detumble::sim::record::Recorder;
 use std::path::Path;
 
 fn series(rec: &Recorder, name: &str, window: (f64, f64), scale: f64, label: &str) -> Series {
-    let t = rec.column("t").unwrap_or(&[]);
-    let y = rec.column(name).unwrap_or(&[]);
+    let t = rec.column("t").unwrap_or_default();
+    let y = rec.column(name).unwrap_or_default();
     Series {
         label: label.into(),
         points: t
             .iter()
-            .zip(y)
+            .zip(y.iter())
             .filter(|(t, _)| **t >= window.0 && **t <= window.1)
             .map(|(t, y)| (*t, y * scale))
             .collect(),

@@ -14,6 +14,7 @@ use detumble::paper::studies::{self, Outcome};
 use detumble::paper::table3::{table3, TABLE3_Q0_DEG};
 use detumble::robot::{EffectorGeometry, RobotParams};
 use detumble::sim::output::{RunOptions, RunReport, TimeseriesFormat};
+use detumble::sim::record::Recorder;
 use detumble::sim::Scenario;
 use detumble::target::TargetParams;
 use std::fmt::Write as _;
@@ -343,8 +344,12 @@ pub struct PaperArgs {
     npz_dt: Option<f64>,
 }
 
-/// Progress of the paper's runs on stderr, a line per 10 % of each (they run in parallel).
-struct PaperProgress;
+/// Progress of the paper's runs on stderr, a line per 10 % of each (they run in parallel), and
+/// each run's figures when it ends.
+struct PaperProgress {
+    /// Whether to draw each run's figures.
+    plots: bool,
+}
 
 impl detumble::paper::RunObserver for PaperProgress {
     type Progress = Box<dyn FnMut(f64, f64)>;
@@ -356,6 +361,16 @@ impl detumble::paper::RunObserver for PaperProgress {
 
     fn done(&self, rep: &RunReport) {
         eprintln!("{:<18} done: {} ({:.1} s wall)", rep.name, rep.status, rep.wall_time);
+    }
+
+    /// Draws the run's own figures on its worker, then keeps only the channels the paper's
+    /// figures and report read, so that the four runs' records are not held in full to the end.
+    fn finished(&self, rep: &RunReport, rec: &mut Recorder) -> std::result::Result<(), String> {
+        if self.plots {
+            figures::run_figures(rec, &rep.folder).map_err(|e| format!("drawing the run's figures: {e:#}"))?;
+        }
+        rec.retain_channels(|name| detumble::report::PAPER_FIGURE_CHANNELS.contains(&name));
+        Ok(())
     }
 }
 
@@ -373,14 +388,11 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
         timeseries: args.timeseries,
         npz_dt: args.npz_dt,
     };
-    let results = studies::run_all(&scenarios, &args.out, &options, &PaperProgress);
+    let results = studies::run_all(&scenarios, &args.out, &options, &PaperProgress { plots: !args.no_plots });
     let mut reports = Vec::new();
     let mut recs = Vec::new();
     for (r, sc) in results.into_iter().zip(&scenarios) {
         let (rep, rec) = r.with_context(|| format!("running {}", sc.name))?;
-        if !args.no_plots {
-            figures::run_figures(&rec, &rep.folder)?;
-        }
         reports.push(rep);
         recs.push(rec);
     }

@@ -6,7 +6,7 @@ use crate::errors::{from_input, from_scenario, from_sim, raise};
 use crate::scenario::PyScenario;
 use detumble::contact::ContactMemory;
 use detumble::math::Vec3;
-use detumble::sim::metrics::summarize_stopping;
+use detumble::sim::metrics::summarize_grasp;
 use detumble::sim::record::Recorder;
 use detumble::sim::{ArmState, ExternalController, Observation, SimState, Simulation};
 use numpy::PyArray1;
@@ -210,14 +210,19 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     let summary_json = if rec.is_empty() {
         "{}".to_string()
     } else {
-        let summary =
-            summarize_stopping(&rec, METRIC_WINDOW, stop_omega).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        // a released run's metrics cover the grasp, up to the trigger
+        let grasp_end = match &result {
+            Ok(Some(detumble::sim::StopReason::Released { t, .. })) => Some(*t),
+            _ => None,
+        };
+        let summary = summarize_grasp(&rec, METRIC_WINDOW, stop_omega, grasp_end)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         serde_json::to_string(&summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
     };
     let ts = PyDict::new(py);
     let units = PyDict::new(py);
     for (c, col) in rec.channels.iter().zip(std::mem::take(&mut rec.columns)) {
-        ts.set_item(c.name.as_str(), PyArray1::from_vec(py, col))?;
+        ts.set_item(c.name.as_str(), PyArray1::from_vec(py, col.into_f64()))?;
         units.set_item(c.name.as_str(), c.unit)?;
     }
     let kw = PyDict::new(py);

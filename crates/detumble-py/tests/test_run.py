@@ -36,17 +36,22 @@ def test_run_matches_the_cli_bit_for_bit(cli, tmp_path):
     # JSON null is NaN on the Python side
     bitwise_equal(res.summary, detumble._result._nan_for_none(cli_summary["summary"]))
     assert res.simulated_time == cli_summary["simulated_time"]
-    # and the time series equal the CSV (written with round-trip precision)
+    # and the time series equal the CSV (written with round-trip precision from the full state)
+    # at the recorder's precision: exactly for the float64 channels of the manifest, rounded to
+    # float32 for the others (the recorder keeps those as f32, docs/outputs.md)
+    manifest = json.load(open(tmp_path / "sim2_smc" / "manifest.json"))
+    dtypes = {c["name"]: np.dtype(c["npz_dtype"]) for c in manifest["channels"]}
     with open(tmp_path / "sim2_smc" / "timeseries.csv") as f:
         header = [h.split(" [")[0] for h in f.readline().strip().split(",")]
     csv = np.loadtxt(tmp_path / "sim2_smc" / "timeseries.csv", delimiter=",", skiprows=1)
     assert header == list(res.timeseries) and csv.shape == (len(res), len(header))
     for k, name in enumerate(header):
-        np.testing.assert_array_equal(csv[:, k], res.timeseries[name], err_msg=name)
+        assert res.timeseries[name].dtype == np.float64, name
+        np.testing.assert_array_equal(csv[:, k].astype(dtypes[name]).astype(np.float64), res.timeseries[name],
+                                      err_msg=name)
     # and timeseries.npz (one line for numpy, one for pandas): every 4th record (25 Hz), the
     # same values, float64 where the manifest says so and rounded to float32 elsewhere
     npz = np.load(tmp_path / "sim2_smc" / "timeseries.npz")
-    manifest = json.load(open(tmp_path / "sim2_smc" / "manifest.json"))
     assert list(npz.keys()) == header == [c["name"] for c in manifest["channels"]]
     assert manifest["npz_dt"] == pytest.approx(0.04)
     for c in manifest["channels"]:

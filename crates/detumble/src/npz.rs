@@ -8,13 +8,13 @@ use crate::error::Result;
 use crate::files::io_error;
 use std::path::Path;
 
-/// One column to write: its values (f64 in memory) and how they are stored.
+/// One column to write, stored at its precision in memory.
 #[derive(Clone, Copy, Debug)]
 pub enum Column<'a> {
     /// Stored as float64 (`<f8`), exactly.
     F64(&'a [f64]),
-    /// Stored as float32 (`<f4`): each value rounded to the nearest f32 (about 7 significant digits).
-    F32(&'a [f64]),
+    /// Stored as float32 (`<f4`, about 7 significant digits).
+    F32(&'a [f32]),
 }
 
 impl Column<'_> {
@@ -44,7 +44,7 @@ impl Column<'_> {
         out.extend_from_slice(header.as_bytes());
         match self {
             Column::F64(v) => v.iter().step_by(every).for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            Column::F32(v) => v.iter().step_by(every).for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes())),
+            Column::F32(v) => v.iter().step_by(every).for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
         }
         out
     }
@@ -212,11 +212,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn columns_round_trip_exactly_in_f64_and_to_f32_rounding() {
+    fn columns_round_trip_exactly_in_f64_and_f32() {
         let a: Vec<f64> = (0..1000).map(|k| (k as f64 * 0.37).sin() * 1e3 + 1.0 / 3.0).collect();
         let b: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+        let b32: Vec<f32> = b.iter().map(|&x| x as f32).collect();
         for level in [0, 6] {
-            let bytes = to_bytes(&[("a", Column::F64(&a)), ("b_f32", Column::F32(&b))], level, Path::new("x")).unwrap();
+            let bytes =
+                to_bytes(&[("a", Column::F64(&a)), ("b_f32", Column::F32(&b32))], level, Path::new("x")).unwrap();
             let back = parse(&bytes).unwrap();
             assert_eq!(back[0].0, "a");
             assert_eq!(back[1].0, "b_f32");
@@ -236,7 +238,7 @@ mod tests {
     #[test]
     fn npy_headers_are_aligned_and_truncation_is_an_error() {
         let v = [1.0, 2.0];
-        let npy = Column::F32(&v).npy();
+        let npy = Column::F32(&[1.0f32, 2.0]).npy();
         let hlen = u16::from_le_bytes([npy[8], npy[9]]) as usize;
         assert_eq!((10 + hlen) % 64, 0, "numpy aligns the data to 64 bytes");
         assert_eq!(npy[10 + hlen - 1], b'\n');

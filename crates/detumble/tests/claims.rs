@@ -43,6 +43,7 @@ fn filled(x: f64) -> Summary {
         omega_y_initial: x,
         omega_y_final: x,
         window: [400.0, 500.0],
+        grasp_end: x,
     }
 }
 

@@ -4,8 +4,8 @@
 //! the samples above the threshold must return the braking slope exactly (to 1e-12, a few
 //! hundred times the round-off of a least-squares sum over ~400 samples of magnitude ~100).
 
-use detumble::sim::metrics::{summarize, summarize_stopping};
-use detumble::sim::record::Recorder;
+use detumble::sim::metrics::{summarize, summarize_grasp, summarize_stopping};
+use detumble::sim::record::{Recorder, Samples};
 use detumble::sim::{Scenario, Simulation};
 
 /// Braking slope of |omega| [deg/s^2], its start [s] and start value [deg/s].
@@ -36,8 +36,10 @@ fn synthetic() -> Recorder {
     let (it, ig) = (idx(&r, "t"), idx(&r, "tip1_gap"));
     let iw = [idx(&r, "omega_x"), idx(&r, "omega_y"), idx(&r, "omega_z")];
     let others: Vec<usize> = (2..=6).map(|k| idx(&r, &format!("tip{k}_gap"))).collect();
+    // every column at f64 (a recorder keeps most as f32; the metrics read either), so that the
+    // synthetic record is exact and the fits can be checked to round-off
     for c in &mut r.columns {
-        c.clear();
+        *c = Samples::F64(Vec::new());
     }
     for i in 0..=1000 {
         let t = i as f64 * 0.1;
@@ -105,4 +107,34 @@ fn without_a_threshold_nothing_changes() {
     c.angular_deceleration = a.angular_deceleration;
     c.time_to_stop = a.time_to_stop;
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&c).unwrap());
+}
+
+/// A released run's metrics cover the grasp only: with `grasp_end` = 30 s they equal, field
+/// for field, those of the same record cut after its 30 s sample, except the run's `duration`
+/// and end states (`final_*`, `omega_y_final`), which stay those of the whole record.
+#[test]
+fn a_grasp_end_cuts_the_contact_metrics_at_the_trigger() {
+    let r = synthetic();
+    let te = 30.0;
+    let g = summarize_grasp(&r, [80.0, 100.0], None, Some(te)).unwrap();
+    let mut cut = synthetic();
+    for c in &mut cut.columns {
+        c.truncate(301);
+    }
+    assert_eq!(cut.require("t").unwrap().last().copied(), Some(30.0));
+    let mut c = summarize(&cut, [80.0, 100.0]).unwrap();
+    assert_eq!(g.grasp_end, 30.0);
+    assert_eq!(g.duration, 100.0);
+    assert!((g.final_omega - omega_norm(100.0)).abs() < 1e-12, "{}", g.final_omega);
+    // the fit now sees only the linear braking between 10 and 30 s
+    assert!((g.angular_deceleration - SLOPE).abs() < 1e-12, "{}", g.angular_deceleration);
+    c.duration = g.duration;
+    c.final_omega = g.final_omega;
+    c.final_omega_vec = g.final_omega_vec;
+    c.final_nutation = g.final_nutation;
+    c.omega_y_final = g.omega_y_final;
+    assert_eq!(serde_json::to_string(&g).unwrap(), serde_json::to_string(&c).unwrap());
+    // without a grasp end, the grasp is the run
+    let whole = summarize_grasp(&r, [80.0, 100.0], None, None).unwrap();
+    assert_eq!(whole.grasp_end, whole.duration);
 }

@@ -234,3 +234,35 @@ fn the_page_carries_the_frames_losslessly_and_fetches_nothing() {
     assert_eq!(meta["runs"][0]["stride"], 3);
     assert_eq!(meta["runs"][0]["frames"], rp.len().div_ceil(3));
 }
+
+/// The paper's report and figures read only [`report::PAPER_FIGURE_CHANNELS`]: records cut
+/// down to those (`Recorder::retain_channels`, what `detumble paper` does once a run's own files
+/// are written) give the same figures, series for series and bit for bit, with no series empty;
+/// the cut records are final (a push adds nothing) and free the other channels.
+#[test]
+fn paper_figures_need_only_their_channels() {
+    let full = &run().rec;
+    let mut cut = Recorder::new(&Simulation::new(Scenario { duration: 4.0, ..Default::default() }).unwrap());
+    cut.columns.clone_from(&full.columns);
+    cut.retain_channels(|name| report::PAPER_FIGURE_CHANNELS.contains(&name));
+    assert_eq!(cut.channels.len(), report::PAPER_FIGURE_CHANNELS.len() + 1, "t and the listed channels");
+    assert_eq!(cut.columns.len(), cut.channels.len());
+    for c in &cut.channels {
+        assert_eq!(cut.column(&c.name).unwrap(), full.column(&c.name).unwrap(), "{}", c.name);
+    }
+    let a = report::paper_figures(full, full, full, full);
+    let b = report::paper_figures(&cut, &cut, &cut, &cut);
+    let (ra, rb) = (&report::run_figures(full)[0], &report::run_figures(&cut)[0]);
+    assert_eq!(a.len(), b.len());
+    for (fa, fb) in a.iter().chain([ra]).zip(b.iter().chain([rb])) {
+        assert_eq!(fa.series.len(), fb.series.len(), "{}", fa.title);
+        for (sa, sb) in fa.series.iter().zip(&fb.series) {
+            assert!(!sb.x.is_empty() && sb.x.len() == sb.y.len(), "{}: {} is empty", fa.title, sb.label);
+            assert_eq!((&sa.x, &sa.y), (&sb.x, &sb.y), "{}: {}", fa.title, sa.label);
+        }
+    }
+    let n = cut.len();
+    let mut sim = Simulation::new(Scenario { duration: 0.1, ..Default::default() }).unwrap();
+    sim.run(&mut cut, |_| {}).unwrap();
+    assert_eq!(cut.len(), n, "a push after retain_channels adds nothing");
+}

@@ -161,8 +161,12 @@ fn an_external_smc_reproduces_the_built_in_one() {
         ext.run(&mut rb, |_| {}).unwrap();
         assert!(ra.column("tip1_gap").unwrap().iter().any(|g| *g < 0.0), "no contact");
         for (k, (ca, cb)) in ra.columns.iter().zip(&rb.columns).enumerate() {
-            assert_eq!(bits(ca), bits(cb), "{integrator:?}: channel {}", ra.channels[k].name);
+            assert_eq!(bits(&ca.to_f64()), bits(&cb.to_f64()), "{integrator:?}: channel {}", ra.channels[k].name);
         }
+        // the records are float32 in part: the full-precision states must agree too
+        assert_eq!(bits(builtin.q()), bits(ext.q()), "{integrator:?}: robot q");
+        assert_eq!(bits(builtin.v()), bits(ext.v()), "{integrator:?}: robot v");
+        assert_eq!(bits(&builtin.target_v()[..]), bits(&ext.target_v()[..]), "{integrator:?}: target v");
         let last = ext.observation().t;
         assert!((last - (ext.t() - 2e-3)).abs() < 1e-12, "last update at {last} s, one control period before the end");
     }

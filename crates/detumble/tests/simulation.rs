@@ -25,17 +25,28 @@ fn run(sc: Scenario) -> (Result<detumble::sim::StopReason, SimError>, Recorder) 
     (r, rec)
 }
 
+/// `run`, plus the final state at full precision (robot q and v, target q and v).
+fn run_with_state(sc: Scenario) -> (Result<detumble::sim::StopReason, SimError>, Recorder, Vec<f64>) {
+    let mut sim = Simulation::new(sc).expect("valid scenario");
+    let mut rec = Recorder::new(&sim);
+    let r = sim.run(&mut rec, |_| {});
+    let state = [sim.q(), sim.v(), &sim.target_q()[..], &sim.target_v()[..]].concat();
+    (r, rec, state)
+}
+
 #[test]
 fn runs_are_bit_identical() {
     for kind in [ControllerKind::Smc, ControllerKind::Ppasmc] {
-        let (r1, a) = run(short(kind, 8.0));
-        let (r2, b) = run(short(kind, 8.0));
+        let (r1, a, sa) = run_with_state(short(kind, 8.0));
+        let (r2, b, sb) = run_with_state(short(kind, 8.0));
         assert!(r1.is_ok() && r2.is_ok());
         assert_eq!(a.len(), b.len());
         for (ca, cb) in a.columns.iter().zip(&b.columns) {
-            // bitwise equality, NaN-safe
-            assert!(ca.iter().zip(cb).all(|(x, y)| x.to_bits() == y.to_bits()));
+            // bitwise equality of the records (at their stored precision), NaN-safe
+            assert!(ca.to_f64().iter().zip(cb.to_f64().iter()).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
+        // and of the full-precision state at the end, which any difference on the way reaches
+        assert!(sa.iter().zip(&sb).all(|(x, y)| x.to_bits() == y.to_bits()));
         // and there was contact, so the comparison covers the contact path
         let gap = a.column("tip1_gap").unwrap();
         assert!(gap.iter().any(|g| *g < 0.0), "{kind:?}: no contact in the determinism run");

@@ -25,8 +25,11 @@ class RunResult:
         name: scenario name.
         timeseries: ``{channel: numpy array}``, float64, one sample per ``record_dt`` (channel
             ``"t"`` [s] is the time): the channels of a run folder's ``timeseries.npz`` (there
-            float32 except time and momentum, 25 Hz by default) and ``timeseries.csv`` (there
-            with the unit in the heading); the units are also in its ``manifest.json``.
+            float32 except time, positions and momentum, 25 Hz by default) and
+            ``timeseries.csv`` (there with the unit in the heading); the units are also in its
+            ``manifest.json``. The values are those the metrics are computed from: exact for
+            the npz's float64 channels, rounded to float32 (about 7 digits) for the others, as
+            the recorder keeps them (``timeseries.csv`` has full precision).
         units: ``{channel: unit}``, e.g. ``units["omega_y"] == "deg/s"``.
         summary: the metrics (paper Table 5 and more) as a dict, the ``summary`` of the CLI's
             ``summary.json``; NaN where the CLI writes null.

@@ -92,6 +92,13 @@ pub trait RunObserver: Sync {
     fn start(&self, scenario: &Scenario) -> Self::Progress;
     /// A run ended and its files are written.
     fn done(&self, report: &RunReport);
+    /// Then, on the same worker thread, the run's records before [`run_all`] returns them: the
+    /// place to draw per-run figures and to drop channels nothing later reads
+    /// ([`Recorder::retain_channels`]), so that the four records are not all held in full. A
+    /// message is an error of that run. Does nothing by default.
+    fn finished(&self, _report: &RunReport, _records: &mut Recorder) -> std::result::Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Runs `scenarios` into `out/NAME/` (each with the metric window [`METRIC_WINDOW`]),
@@ -115,9 +122,12 @@ pub fn run_all<O: RunObserver>(
                         .map(|k| {
                             let sc = scenarios[k].clone();
                             let progress = observer.start(&sc);
-                            let r = run_to_folder_with(sc, out, METRIC_WINDOW, options, progress);
-                            if let Ok((rep, _)) = &r {
+                            let mut r = run_to_folder_with(sc, out, METRIC_WINDOW, options, progress);
+                            if let Ok((rep, rec)) = &mut r {
                                 observer.done(rep);
+                                if let Err(reason) = observer.finished(rep, rec) {
+                                    r = Err(Error::Io { path: rep.folder.display().to_string(), reason });
+                                }
                             }
                             (k, r)
                         })

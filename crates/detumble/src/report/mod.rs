@@ -119,11 +119,29 @@ pub fn decimate(x: &[f64], y: &[f64], n: usize) -> (Vec<f32>, Vec<f32>) {
     (xo, yo)
 }
 
+/// The channels that [`paper_page`] and the CLI's paper figures (Figs. 15-22) read from the
+/// four runs' records, `t` besides: a caller may drop the others
+/// ([`Recorder::retain_channels`]) once each run's own files and figures are written.
+pub const PAPER_FIGURE_CHANNELS: [&str; 12] = [
+    "tip1_Fn",
+    "torque_y",
+    "force_y",
+    "arm1_e5",
+    "arm1_Q5",
+    "arm1_e_xc",
+    "arm1_Q_xc",
+    "tip1_gap",
+    "omega_x",
+    "omega_y",
+    "omega_z",
+    "arm1_Q1",
+];
+
 /// The series of channel `name` of `rec` against time, times `scale`.
 pub fn series(rec: &Recorder, name: &str, scale: f64, label: &str) -> Series {
-    let t = rec.column("t").unwrap_or(&[]);
-    let y: Vec<f64> = rec.column(name).unwrap_or(&[]).iter().map(|v| v * scale).collect();
-    let (x, y) = decimate(t, &y, MAX_SERIES_POINTS);
+    let t = rec.column("t").unwrap_or_default();
+    let y: Vec<f64> = rec.column(name).unwrap_or_default().iter().map(|v| v * scale).collect();
+    let (x, y) = decimate(&t, &y, MAX_SERIES_POINTS);
     Series { label: label.into(), x, y }
 }
 

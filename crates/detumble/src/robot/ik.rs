@@ -167,12 +167,72 @@ impl PoseWork {
     }
 }
 
+/// Largest 2-norm of the seven joint reference rates [rad/s] that [`pose_references`] returns:
+/// above it the solve is damped until it is met (a trust region), so that near a singular arm
+/// pose the references slow down instead of exploding. 23 times the largest rate of the paper's
+/// case under full following (0.044 rad/s), so it does not act away from singular poses.
+pub const MAX_REFERENCE_RATE: f64 = 1.0;
+
+/// Largest 2-norm of one Gauss-Newton step of the joint references \[rad\] in [`pose_references`]
+/// (the same trust region for the position refinement): a control period's worth of
+/// [`MAX_REFERENCE_RATE`] at the paper's 1 ms control step, times ten.
+pub const MAX_REFERENCE_STEP: f64 = 1e-2;
+
+/// Solves `(A + mu 1) x = b` for the least `mu >= 0` with `|x| <= limit` (Levenberg-Marquardt's
+/// trust-region damping: `mu = 0`, the plain solve, whenever that is within the limit; else
+/// `|x(mu)|`, which falls monotonically with `mu`, is bisected to the limit within 1e-3). Returns
+/// the factorization used and `x`, or None when `A` is not positive definite.
+fn bounded_solve(
+    a: &nalgebra::SMatrix<f64, 7, 7>,
+    b: &nalgebra::SVector<f64, 7>,
+    limit: f64,
+) -> Option<(nalgebra::Cholesky<f64, nalgebra::Const<7>>, nalgebra::SVector<f64, 7>)> {
+    let ch = a.cholesky()?;
+    let x = ch.solve(b);
+    if x.norm() <= limit {
+        return Some((ch, x));
+    }
+    let damped = |mu: f64| {
+        let mut am = *a;
+        for i in 0..7 {
+            am[(i, i)] += mu;
+        }
+        let ch = am.cholesky()?;
+        let x = ch.solve(b);
+        Some((ch, x))
+    };
+    // |x(mu)| <= |b| / mu: mu = |b| / limit is always within the limit
+    let (mut lo, mut hi) = (0.0, b.norm() / limit);
+    let mut best = damped(hi)?;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        let trial = damped(mid)?;
+        if trial.1.norm() <= limit {
+            hi = mid;
+            best = trial;
+            if trial_close(best.1.norm(), limit) {
+                break;
+            }
+        } else {
+            lo = mid;
+        }
+    }
+    Some(best)
+}
+
+/// Whether a bounded norm is within 1e-3 (relative) below its limit.
+fn trial_close(norm: f64, limit: f64) -> bool {
+    norm >= limit * (1.0 - 1e-3)
+}
+
 /// Resolved-rate references of the seven arm joints of `arm` for a palm pose goal at the
 /// reduced configuration `q`: a few damped Gauss-Newton iterations refine the previous
 /// references `q_ref` \[rad\] (warm start), then `q_dot = A^-1 J^T W x_dot` and
 /// `q_ddot = A^-1 J^T W (x_ddot - Jdot q_dot)` with `A = J^T W J + lambda^2 1`,
 /// `W = diag(1, 1, 1, w^2, w^2, w^2)` (position first; the planar default arm cannot meet every
-/// 6-D goal exactly). Returns `(q, q_dot, q_ddot)` per joint [rad, rad/s, rad/s^2].
+/// 6-D goal exactly). Near a singular pose the steps and rates are held to
+/// [`MAX_REFERENCE_STEP`] and [`MAX_REFERENCE_RATE`] by a larger damping, which then also
+/// serves `q_ddot`. Returns `(q, q_dot, q_ddot)` per joint [rad, rad/s, rad/s^2].
 pub fn pose_references(
     model: &Model,
     arm: &ArmIndices,
@@ -219,8 +279,7 @@ pub fn pose_references(
         let e_p = goal.position - pose.trans;
         let e_r = quat_log(&matrix_to_quat(&(goal.rotation * pose.rot.transpose())));
         build(w, &mut a);
-        let Some(ch) = a.cholesky() else { break };
-        let dq = ch.solve(&rhs(w, &e_p, &e_r));
+        let Some((_, dq)) = bounded_solve(&a, &rhs(w, &e_p, &e_r), MAX_REFERENCE_STEP) else { break };
         for k in 0..7 {
             q_ref[k] += dq[k];
         }
@@ -235,8 +294,9 @@ pub fn pose_references(
     red.expand_q(&w.q, &mut w.q_tree);
     forward_kinematics(model, &mut w.data, &w.q_tree, None, None);
     build(w, &mut a);
-    let Some(ch) = a.cholesky() else { return std::array::from_fn(|k| (q_ref[k], 0.0, 0.0)) };
-    let qd = ch.solve(&rhs(w, &goal.velocity, &goal.omega));
+    let Some((ch, qd)) = bounded_solve(&a, &rhs(w, &goal.velocity, &goal.omega), MAX_REFERENCE_RATE) else {
+        return std::array::from_fn(|k| (q_ref[k], 0.0, 0.0));
+    };
     // Jdot qdot: the palm's acceleration at zero joint accelerations
     w.v_tree.iter_mut().for_each(|x| *x = 0.0);
     for k in 0..7 {
@@ -249,4 +309,49 @@ pub fn pose_references(
     let bias_lin = x.rot * (ab.lin + vb.ang.cross(&vb.lin));
     let qdd = ch.solve(&rhs(w, &(goal.acceleration - bias_lin), &(goal.alpha - bias_ang)));
     std::array::from_fn(|k| (q_ref[k], qd[k], qdd[k]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bounded_solve;
+    use nalgebra::{SMatrix, SVector};
+
+    /// A rank-deficient Gram matrix `J^T J + 1e-8 1` (6 x 7 `J` with one nearly dependent row,
+    /// like an arm near a singular pose) and a right-hand side in its row space.
+    fn near_singular(seed: u64) -> (SMatrix<f64, 7, 7>, SVector<f64, 7>) {
+        let mut s = seed;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut j = SMatrix::<f64, 6, 7>::from_fn(|_, _| next());
+        let (r0, r1) = (j.row(0).into_owned(), j.row(1).into_owned());
+        j.set_row(5, &(r0 + r1 * 0.5 + r0 * 1e-4));
+        let a = j.transpose() * j + SMatrix::<f64, 7, 7>::identity() * 1e-8;
+        let e = SVector::<f64, 6>::from_fn(|_, _| next());
+        (a, j.transpose() * e)
+    }
+
+    /// Within the limit the plain Cholesky solve comes back bit for bit; beyond it, the result
+    /// is a damped solution `(A + mu 1) x = b` with `mu >= 0` whose norm lies in
+    /// `[limit (1 - 1e-3), limit]`. The residual bound 1e-9 |b| allows for the conditioning of
+    /// `A + mu 1` at the small `mu` found (about 1e-4 here) times double round-off.
+    #[test]
+    fn the_trust_region_returns_the_plain_or_a_damped_solve() {
+        for seed in 1..20 {
+            let (a, b) = near_singular(seed);
+            let plain = a.cholesky().unwrap().solve(&b);
+            let (_, x) = bounded_solve(&a, &b, 2.0 * plain.norm()).unwrap();
+            assert_eq!(x, plain, "seed {seed}: within the limit");
+            let limit = 0.1 * plain.norm();
+            let (ch, x) = bounded_solve(&a, &b, limit).unwrap();
+            assert!(x.norm() <= limit && x.norm() >= limit * (1.0 - 1e-3), "seed {seed}: |x| = {}", x.norm());
+            let r = b - a * x;
+            let mu = r.dot(&x) / x.norm_squared();
+            assert!(mu > 0.0, "seed {seed}: mu = {mu}");
+            assert!((r - x * mu).norm() <= 1e-9 * b.norm(), "seed {seed}: not a damped solve");
+            // the returned factor is that of A + mu 1: it reproduces x
+            assert!((ch.solve(&b) - x).norm() <= 1e-12 * x.norm().max(1.0), "seed {seed}: factor");
+        }
+    }
 }

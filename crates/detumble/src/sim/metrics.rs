@@ -4,6 +4,7 @@
 use super::record::Recorder;
 use crate::error::Result;
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// Summary of one run.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -82,9 +83,12 @@ pub struct Summary {
     pub omega_y_final: f64,
     /// The window used for rows 5 and 6 \[s\].
     pub window: [f64; 2],
+    /// End of the grasp phase the contact metrics cover \[s\]: the supervisor's trigger time
+    /// for a released run, else the end of the run (`duration`).
+    pub grasp_end: f64,
 }
 
-fn col<'a>(r: &'a Recorder, name: &str) -> Result<&'a [f64]> {
+fn col<'a>(r: &'a Recorder, name: &str) -> Result<Cow<'a, [f64]>> {
     r.require(name)
 }
 
@@ -127,20 +131,40 @@ fn slope(t: &[f64], y: impl Fn(usize) -> f64, idx: &[usize]) -> f64 {
     num / den
 }
 
-/// Computes the summary; `window` is the metric window \[s\] for tracking errors and tip
-/// distances (the paper's 400-500 s; clipped to the run); `stop_omega_deg` the run's stop
-/// threshold [deg/s], when it has one (the deceleration fits then cover only the samples above
-/// it, and `time_to_stop` is set). A channel missing from `r` is an
-/// [`crate::Error::InvalidParameter`] that names it.
+/// Computes the summary of a whole run ([`summarize_grasp`] without a grasp end).
 pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option<f64>) -> Result<Summary> {
-    let t = col(r, "t")?;
-    let n = t.len();
+    summarize_grasp(r, window, stop_omega_deg, None)
+}
+
+/// Computes the summary; `window` is the metric window \[s\] for tracking errors and tip
+/// distances (the paper's 400-500 s; clipped to the grasp); `stop_omega_deg` the run's stop
+/// threshold [deg/s], when it has one (the deceleration fits then cover only the samples above
+/// it, and `time_to_stop` is set); `grasp_end` the supervisor's trigger time \[s\] of a
+/// released run: every metric but `duration` and the `final_*` states then covers only the
+/// samples up to it, the grasp, not the release that follows (a hand backing off from a
+/// tumbling target). A channel missing from `r` is an [`crate::Error::InvalidParameter`] that
+/// names it.
+pub fn summarize_grasp(
+    r: &Recorder,
+    window: [f64; 2],
+    stop_omega_deg: Option<f64>,
+    grasp_end: Option<f64>,
+) -> Result<Summary> {
+    let t_run = col(r, "t")?;
+    let duration = t_run.last().copied().unwrap_or(0.0);
+    // the samples of the grasp: all of them, or those up to the trigger (within half a record
+    // step's rounding of the recorded times)
+    let n = match grasp_end {
+        Some(te) => t_run.partition_point(|&ti| ti <= te + 1e-9 * te.abs().max(1.0)),
+        None => t_run.len(),
+    };
+    let t = &t_run[..n];
     let tend = t.last().copied().unwrap_or(0.0);
     let window = if window[0] < tend { [window[0], window[1].min(tend)] } else { [0.8 * tend, tend] };
     let in_win: Vec<usize> = (0..n).filter(|&i| t[i] >= window[0] && t[i] <= window[1]).collect();
     let n_tips = (0..).take_while(|k| r.index(&format!("tip{}_gap", k + 1)).is_some()).count();
-    let gaps: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_gap", k + 1))).collect::<Result<_>>()?;
-    let tip_fn: Vec<&[f64]> = (0..n_tips).map(|k| col(r, &format!("tip{}_Fn", k + 1))).collect::<Result<_>>()?;
+    let gaps: Vec<Cow<[f64]>> = (0..n_tips).map(|k| col(r, &format!("tip{}_gap", k + 1))).collect::<Result<_>>()?;
+    let tip_fn: Vec<Cow<[f64]>> = (0..n_tips).map(|k| col(r, &format!("tip{}_Fn", k + 1))).collect::<Result<_>>()?;
     let touching = |k: usize, i: usize| gaps[k][i] < 0.0;
     let first = (0..n).find(|&i| (0..n_tips).any(|k| touching(k, i)));
     let first_contact = first.map(|i| t[i]).unwrap_or(f64::NAN);
@@ -150,7 +174,7 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
     };
     // row 1: slope of omega_y after first contact (above the stop threshold, when set)
     let wy = col(r, "omega_y")?;
-    let w: Vec<&[f64]> = ["omega_x", "omega_y", "omega_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
+    let w: Vec<Cow<[f64]>> = ["omega_x", "omega_y", "omega_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let w_norm = |i: usize| (w[0][i] * w[0][i] + w[1][i] * w[1][i] + w[2][i] * w[2][i]).sqrt();
     let braking: Vec<usize> = match stop_omega_deg {
         Some(s) => after.iter().copied().filter(|&i| w_norm(i) >= s).collect(),
@@ -160,7 +184,7 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
     let angular_deceleration = slope(t, w_norm, &braking);
     let time_to_stop = stop_omega_deg.and_then(|s| (0..n).find(|&i| w_norm(i) < s)).map(|i| t[i]).unwrap_or(f64::NAN);
     // row 2: displacement range
-    let pos: Vec<&[f64]> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
+    let pos: Vec<Cow<[f64]>> = ["target_x", "target_y", "target_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let disp: Vec<f64> = (0..n)
         .map(|i| {
             ((pos[0][i] - pos[0][0]).powi(2) + (pos[1][i] - pos[1][0]).powi(2) + (pos[2][i] - pos[2][0]).powi(2)).sqrt()
@@ -179,11 +203,11 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
         }
     };
     let displacement_range = range(&mut disp.iter().copied());
-    let base: Vec<&[f64]> = ["base_x", "base_y", "base_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
+    let base: Vec<Cow<[f64]>> = ["base_x", "base_y", "base_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
     let rel = |i: usize, a: usize| (pos[a][i] - base[a][i]) - (pos[a][0] - base[a][0]);
     let displacement_range_relative =
         range(&mut (0..n).map(|i| (rel(i, 0).powi(2) + rel(i, 1).powi(2) + rel(i, 2).powi(2)).sqrt()));
-    let displacement_range_axes = std::array::from_fn(|a| range(&mut pos[a].iter().copied()));
+    let displacement_range_axes = std::array::from_fn(|a| range(&mut pos[a][..n].iter().copied()));
     // rows 3, 4: in-contact means
     let arm_touch = |a: usize, i: usize| (3 * a..3 * a + 3).any(|k| touching(k, i));
     let mut normal_force_in_contact = [[f64::NAN; 3]; 2];
@@ -222,7 +246,7 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
     };
     let torque_y_mean_abs = mean_abs_of("torque_y", &any)?;
     let force_in_contact_norm_mean = {
-        let f: Vec<&[f64]> = ["force_x", "force_y", "force_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
+        let f: Vec<Cow<[f64]>> = ["force_x", "force_y", "force_z"].iter().map(|c| col(r, c)).collect::<Result<_>>()?;
         mean(any.iter().map(|&i| (f[0][i] * f[0][i] + f[1][i] * f[1][i] + f[2][i] * f[2][i]).sqrt()))
     };
     // rows 5, 6 over the window
@@ -249,7 +273,7 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
         })
         .collect();
     let clamp_events =
-        try_array(|a| Ok(col(r, &format!("arm{}_clamp_events", a + 1))?.last().copied().unwrap_or(0.0)))?;
+        try_array(|a| Ok(col(r, &format!("arm{}_clamp_events", a + 1))?[..n].last().copied().unwrap_or(0.0)))?;
     let qname = |k: usize| if k < 7 { format!("arm1_Q{}", k + 1) } else { "arm1_Q_xc".to_string() };
     let peak_command = try_array(|k| {
         let c = col(r, &qname(k))?;
@@ -261,9 +285,9 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
     })?;
     // the last record (NaN when the run recorded nothing, e.g. it failed on its first step)
     let last = |c: &[f64]| c.last().copied().unwrap_or(f64::NAN);
-    let w_end = [last(col(r, "omega_x")?), last(wy), last(col(r, "omega_z")?)];
+    let w_end = [last(&col(r, "omega_x")?), last(&wy), last(&col(r, "omega_z")?)];
     Ok(Summary {
-        duration: tend,
+        duration,
         first_contact,
         angular_acceleration_y,
         angular_deceleration,
@@ -292,7 +316,8 @@ pub fn summarize_stopping(r: &Recorder, window: [f64; 2], stop_omega_deg: Option
         final_omega_vec: w_end,
         final_nutation: (w_end[0] * w_end[0] + w_end[2] * w_end[2]).sqrt(),
         omega_y_initial: wy.first().copied().unwrap_or(f64::NAN),
-        omega_y_final: last(wy),
+        omega_y_final: last(&wy),
         window,
+        grasp_end: tend,
     })
 }

@@ -5,7 +5,7 @@
 //! tells it: [`RunOptions::commit`], the channels with their units and stored types), written
 //! into `NAME.partial/` and renamed to `NAME/` at the end.
 
-use super::metrics::{summarize_stopping, Summary};
+use super::metrics::{summarize_grasp, Summary};
 use super::record::Recorder;
 use super::{Scenario, SimError, Simulation, StopReason, SupervisorParams, Trigger};
 use crate::error::Result;
@@ -275,7 +275,7 @@ pub fn run_to_folder_with(
         Err(e) => ("diverged", Some(e.to_string())),
     };
     let release = result.as_ref().ok().and_then(|s| Release::of(s, &supervisor));
-    let summary = summarize_stopping(&rec, window, stop_omega)?;
+    let summary = summarize_grasp(&rec, window, stop_omega, release.as_ref().map(|r| r.t))?;
     let non_tip_contacts = NonTipContact::of(&sim);
     let warnings = non_tip_contacts.iter().map(NonTipContact::warning).collect();
     let mut report = RunReport {

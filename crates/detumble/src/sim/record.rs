@@ -1,4 +1,5 @@
-//! Time-series recording: named channels with units, kept in memory (full-rate f64 columns),
+//! Time-series recording: named channels with units, kept in memory at full rate (each column
+//! at the precision `timeseries.npz` stores it, float64 or float32: [`Samples`]),
 //! written at the end as `timeseries.npz` ([`Recorder::write_npz`]) and/or streamed to CSV as
 //! the run goes ([`Recorder::with_csv`], so an interrupted run leaves a valid file).
 
@@ -6,20 +7,105 @@ use super::audit::MomentumProbe;
 use super::{Observer, Simulation};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
+use std::borrow::Cow;
 use std::io::Write;
+
+/// One channel's samples in memory, at the precision `timeseries.npz` stores them (so a 900 s
+/// run at 100 Hz keeps about half the bytes it would as float64 throughout).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Samples {
+    /// Kept exactly (time and the momentum audit's totals).
+    F64(Vec<f64>),
+    /// Kept rounded to the nearest f32 (about 7 significant digits).
+    F32(Vec<f32>),
+}
+
+impl Samples {
+    /// Empty samples of the given precision with room for `capacity` values.
+    pub fn with_capacity(f64_precision: bool, capacity: usize) -> Self {
+        if f64_precision {
+            Samples::F64(Vec::with_capacity(capacity))
+        } else {
+            Samples::F32(Vec::with_capacity(capacity))
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            Samples::F64(v) => v.len(),
+            Samples::F32(v) => v.len(),
+        }
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Appends `x` (rounded to f32 for a float32 column).
+    pub fn push(&mut self, x: f64) {
+        match self {
+            Samples::F64(v) => v.push(x),
+            Samples::F32(v) => v.push(x as f32),
+        }
+    }
+
+    /// Sample `i` as f64 (None past the end).
+    pub fn get(&self, i: usize) -> Option<f64> {
+        match self {
+            Samples::F64(v) => v.get(i).copied(),
+            Samples::F32(v) => v.get(i).map(|&x| f64::from(x)),
+        }
+    }
+
+    /// The samples as f64: borrowed for a float64 column, widened (allocated) for a float32 one.
+    pub fn to_f64(&self) -> Cow<'_, [f64]> {
+        match self {
+            Samples::F64(v) => Cow::Borrowed(v.as_slice()),
+            Samples::F32(v) => Cow::Owned(v.iter().map(|&x| f64::from(x)).collect()),
+        }
+    }
+
+    /// The samples as an owned f64 vector (no copy for a float64 column).
+    pub fn into_f64(self) -> Vec<f64> {
+        match self {
+            Samples::F64(v) => v,
+            Samples::F32(v) => v.into_iter().map(f64::from).collect(),
+        }
+    }
+
+    /// Removes every sample.
+    pub fn clear(&mut self) {
+        match self {
+            Samples::F64(v) => v.clear(),
+            Samples::F32(v) => v.clear(),
+        }
+    }
+
+    /// Keeps the first `n` samples.
+    pub fn truncate(&mut self, n: usize) {
+        match self {
+            Samples::F64(v) => v.truncate(n),
+            Samples::F32(v) => v.truncate(n),
+        }
+    }
+}
 
 /// Columnar time series of a run.
 pub struct Recorder {
     /// The channels, one per column, in CSV order (e.g. `omega_y` in `deg/s`).
     pub channels: Vec<Channel>,
-    /// One column per channel.
-    pub columns: Vec<Vec<f64>>,
+    /// One column per channel, at its channel's precision ([`Channel::stored_f64`]).
+    pub columns: Vec<Samples>,
     row: Vec<f64>,
     line: String,
     csv: Option<std::io::BufWriter<std::fs::File>>,
     /// Poses for the report's 3-D replay, when built [`Recorder::with_replay`].
     pub replay: Option<super::replay::Replay>,
     probe: MomentumProbe,
+    /// Set by [`Recorder::retain_channels`]: the records are final, `push` adds nothing.
+    thinned: bool,
 }
 
 /// One recorded channel: its name and its unit.
@@ -29,8 +115,9 @@ pub struct Channel {
     pub name: String,
     /// Unit, e.g. `deg/s` (`-` for a count).
     pub unit: &'static str,
-    /// Whether `timeseries.npz` stores it as float64 (time and the system's momentum, for the
-    /// momentum audit); the others are float32 there (7 significant digits).
+    /// Whether it is kept, and `timeseries.npz` stores it, as float64 (time, the target and
+    /// base positions, and the system's momentum for the momentum audit); the others are
+    /// float32 (7 significant digits).
     pub stored_f64: bool,
 }
 
@@ -64,8 +151,10 @@ impl Recorder {
         for a in AXES {
             names.push(Channel::new(format!("omega_{a}"), "deg/s"));
         }
+        // positions in f64: Table 5's displacement ranges are sub-millimetre changes of
+        // coordinates of order 1 m, which float32 (6e-8 relative) would resolve only to ~1e-4
         for a in AXES {
-            names.push(Channel::new(format!("target_{a}"), "m"));
+            names.push(Channel::wide(format!("target_{a}"), "m"));
         }
         for a in AXES {
             names.push(Channel::new(format!("force_{a}"), "N"));
@@ -75,7 +164,7 @@ impl Recorder {
         }
         names.push(Channel::new("base_attitude_error".into(), "rad"));
         for a in AXES {
-            names.push(Channel::new(format!("base_{a}"), "m"));
+            names.push(Channel::wide(format!("base_{a}"), "m"));
         }
         for arm in 1..=2 {
             for k in 1..=7 {
@@ -127,13 +216,14 @@ impl Recorder {
         // preallocate for the whole run so recording does not allocate while it runs
         let samples = (sim.scenario().duration / sim.scenario().record_dt).ceil() as usize + 2;
         Recorder {
+            columns: names.iter().map(|c| Samples::with_capacity(c.stored_f64, samples)).collect(),
             channels: names,
-            columns: (0..n).map(|_| Vec::with_capacity(samples)).collect(),
             row: Vec::with_capacity(n),
             line: String::with_capacity(24 * n),
             csv: None,
             replay: None,
             probe: MomentumProbe::new(sim),
+            thinned: false,
         }
     }
 
@@ -161,9 +251,9 @@ impl Recorder {
         self.channels.iter().position(|c| c.name == name || heading(c))
     }
 
-    /// A channel's samples.
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.index(name).map(|i| self.columns[i].as_slice())
+    /// A channel's samples as f64 (a widened copy for a float32 channel: see [`Samples::to_f64`]).
+    pub fn column(&self, name: &str) -> Option<Cow<'_, [f64]>> {
+        self.index(name).map(|i| self.columns[i].to_f64())
     }
 
     /// Number of samples.
@@ -176,8 +266,25 @@ impl Recorder {
         self.columns[0].is_empty()
     }
 
-    /// Appends the current state of `sim`.
+    /// Keeps only `t` and the channels whose name `keep` accepts, and frees the samples of the
+    /// others (for holding a finished run's records for a few figures). The records are final
+    /// afterwards: [`Recorder::push`] adds nothing more.
+    pub fn retain_channels(&mut self, keep: impl Fn(&str) -> bool) {
+        let mut k = 0;
+        self.columns.retain(|_| {
+            let c = &self.channels[k];
+            k += 1;
+            c.name == "t" || keep(&c.name)
+        });
+        self.channels.retain(|c| c.name == "t" || keep(&c.name));
+        self.thinned = true;
+    }
+
+    /// Appends the current state of `sim` (nothing after [`Recorder::retain_channels`]).
     pub fn push(&mut self, sim: &Simulation) {
+        if self.thinned {
+            return;
+        }
         let r = &mut self.row;
         r.clear();
         r.push(sim.t());
@@ -256,8 +363,9 @@ impl Recorder {
         }
     }
 
-    /// The channel `name`'s samples, or [`Error::InvalidParameter`] naming the missing channel.
-    pub fn require(&self, name: &str) -> Result<&[f64]> {
+    /// The channel `name`'s samples as f64 ([`Recorder::column`]), or
+    /// [`Error::InvalidParameter`] naming the missing channel.
+    pub fn require(&self, name: &str) -> Result<Cow<'_, [f64]>> {
         self.column(name).ok_or_else(|| Error::InvalidParameter {
             field: format!("recorder.{name}"),
             reason: format!("the recorder has no channel '{name}'"),
@@ -274,7 +382,15 @@ impl Recorder {
             .channels
             .iter()
             .zip(&self.columns)
-            .map(|(c, v)| (c.name.as_str(), if c.stored_f64 { Column::F64(v) } else { Column::F32(v) }))
+            .map(|(c, v)| {
+                (
+                    c.name.as_str(),
+                    match v {
+                        Samples::F64(v) => Column::F64(v),
+                        Samples::F32(v) => Column::F32(v),
+                    },
+                )
+            })
             .collect();
         let bytes = crate::npz::to_bytes_every(&columns, every, NPZ_LEVEL, path)?;
         let (dir, file) = match (path.parent(), path.file_name().and_then(|f| f.to_str())) {

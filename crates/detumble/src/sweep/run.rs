@@ -13,7 +13,7 @@
 use super::{case_name, Sweep};
 use crate::error::{Error, Result};
 use crate::files::{io_error, is_detumble_folder, write_file, OutDir, MARKER};
-use crate::sim::metrics::summarize_stopping;
+use crate::sim::metrics::summarize_grasp;
 use crate::sim::output::{is_divergence, run_to_folder_with, RunOptions};
 use crate::sim::record::Recorder;
 use crate::sim::{Simulation, StopReason};
@@ -165,7 +165,11 @@ pub fn run_case(sweep: &Sweep, id: u64, runs: Option<&Path>) -> CaseOutcome {
             Err(e) if is_divergence(e) => ("diverged", e.to_string()),
             Err(e) => ("error", e.to_string()),
         };
-        Ok((status.to_string(), message, sim.t(), Some(summarize_stopping(&rec, window, stop_omega)?)))
+        let grasp_end = match &result {
+            Ok(StopReason::Released { t, .. }) => Some(*t),
+            _ => None,
+        };
+        Ok((status.to_string(), message, sim.t(), Some(summarize_grasp(&rec, window, stop_omega, grasp_end)?)))
     }));
     let (status, message, simulated, summary) = match attempt {
         Ok(Ok(x)) => x,
