@@ -169,8 +169,8 @@ impl PoseWork {
 
 /// Largest 2-norm of the seven joint reference rates [rad/s] that [`pose_references`] returns:
 /// above it the solve is damped until it is met (a trust region), so that near a singular arm
-/// pose the references slow down instead of exploding. 23 times the largest rate of the paper's
-/// case under full following (0.044 rad/s), so it does not act away from singular poses.
+/// pose the references slow down instead of exploding. Well above the paper's case under full
+/// following (`docs/control.md` §6), so it does not act away from singular poses.
 pub const MAX_REFERENCE_RATE: f64 = 1.0;
 
 /// Largest 2-norm of one Gauss-Newton step of the joint references \[rad\] in [`pose_references`]
@@ -210,7 +210,8 @@ fn bounded_solve(
         if trial.1.norm() <= limit {
             hi = mid;
             best = trial;
-            if trial_close(best.1.norm(), limit) {
+            // within 1e-3 below the limit: close enough
+            if best.1.norm() >= limit * (1.0 - 1e-3) {
                 break;
             }
         } else {
@@ -218,11 +219,6 @@ fn bounded_solve(
         }
     }
     Some(best)
-}
-
-/// Whether a bounded norm is within 1e-3 (relative) below its limit.
-fn trial_close(norm: f64, limit: f64) -> bool {
-    norm >= limit * (1.0 - 1e-3)
 }
 
 /// Resolved-rate references of the seven arm joints of `arm` for a palm pose goal at the

@@ -51,14 +51,6 @@ impl Samples {
         }
     }
 
-    /// Sample `i` as f64 (None past the end).
-    pub fn get(&self, i: usize) -> Option<f64> {
-        match self {
-            Samples::F64(v) => v.get(i).copied(),
-            Samples::F32(v) => v.get(i).map(|&x| f64::from(x)),
-        }
-    }
-
     /// The samples as f64: borrowed for a float64 column, widened (allocated) for a float32 one.
     pub fn to_f64(&self) -> Cow<'_, [f64]> {
         match self {
