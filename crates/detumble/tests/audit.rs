@@ -225,3 +225,43 @@ fn the_default_npz_thins_to_its_period_and_bad_periods_are_refused() {
         assert!(e.contains("npz_dt") && e.contains("must be > 0"), "{e}");
     }
 }
+
+/// The recorder reads the momentum from the kinematics the record point leaves in the
+/// simulation's workspaces; a `MomentumProbe` recomputes it from the state on workspaces of its
+/// own. At every record of a run with contact, under the default BDF2 (whose record point is an
+/// extra evaluation) and ROS2, both must give the same totals bit for bit.
+#[test]
+fn recorded_momentum_is_the_probes_at_every_record() {
+    use detumble::sim::audit::MomentumProbe;
+    use detumble::sim::record::Recorder;
+    use detumble::sim::{IntegratorKind, Observer, Simulation};
+    struct Both {
+        rec: Recorder,
+        probe: MomentumProbe,
+        checked: usize,
+    }
+    impl Observer for Both {
+        fn observe(&mut self, sim: &Simulation) {
+            self.rec.observe(sim);
+            let (r, t) = self.probe.evaluate(sim);
+            for (stem, total) in
+                [("momentum_world", r.lin + t.lin), ("angular_momentum_at_origin_world", r.ang + t.ang)]
+            {
+                for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                    let col = self.rec.column(&format!("{stem}_{axis}")).unwrap();
+                    assert_eq!(col.last().copied(), Some(total[k]), "{stem}_{axis} at t = {}", sim.t());
+                }
+            }
+            self.checked += 1;
+        }
+    }
+    for integrator in [IntegratorKind::Bdf2, IntegratorKind::Rosenbrock2] {
+        let mut sc = Scenario { duration: 1.5, integrator, ..Default::default() };
+        sc.effector.schedule = [0.0, 0.5];
+        let mut sim = Simulation::new(sc).unwrap();
+        let mut both = Both { rec: Recorder::new(&sim), probe: MomentumProbe::new(&sim), checked: 0 };
+        sim.run(&mut both, |_| {}).unwrap();
+        let touched = both.rec.column("tip1_Fn").unwrap().iter().any(|&f| f > 0.0);
+        assert!(both.checked > 100 && touched, "{integrator:?}: {} records, contact {touched}", both.checked);
+    }
+}

@@ -22,7 +22,7 @@
 //! 6. **Validation**: every `[collision]` field; errors name it.
 
 use detumble::contact::collision::{
-    broad_phase, point_sdf, sdf_local, shape_solid, solid_bound, Core, Shape, ShapeId, WorldCore, TOLERANCE,
+    broad_phase, core_min, point_sdf, sdf_local, shape_solid, solid_bound, Core, Shape, ShapeId, WorldCore, TOLERANCE,
 };
 use detumble::contact::{
     CollisionParams, ContactMemory, ContactModel, ContactParams, ContactRecord, FrictionLaw, NormalLaw,
@@ -364,4 +364,36 @@ fn broad_phase_cases_cover_contacts_and_skips() {
     }
     println!("{touching} touching, {skipped} skipped of 3000");
     assert!(touching >= 300 && skipped >= 300, "{touching} touching, {skipped} skipped");
+}
+
+/// The narrow phase's 1-D searches end on any geometry, however far from the origin or however
+/// large: cores whose bracket cannot shrink to the tolerance (adjacent floats further apart than
+/// 1e-9 m) used to spin forever (found by `fuzz_parsers::hostile_overrides_never_panic`). The
+/// result must come back, and where the sizes are finite the gap must be finite too.
+#[test]
+fn the_searches_end_on_huge_and_far_geometry() {
+    let solid = Solid::Box { half: Vec3::new(0.5, 0.4, 0.3) };
+    let cases = [
+        (seg(Vec3::new(-1e150, 0.2, 2.0), Vec3::new(1e150, -0.1, 2.0)), Transform::IDENTITY),
+        (
+            seg(Vec3::new(-3.0, 0.0, 1.0), Vec3::new(4.0, 0.5, 1.0)),
+            Transform::from_translation(Vec3::new(1e12, 0.0, 0.0)),
+        ),
+        (
+            WorldCore::Disc { center: Vec3::new(0.0, 0.0, 5.0), u: Vec3::x(), w: Vec3::y(), radius: 1e100 },
+            Transform::IDENTITY,
+        ),
+        (
+            WorldCore::Disc { center: Vec3::new(1e15, 0.0, 5.0), u: Vec3::x(), w: Vec3::y(), radius: 2.0 },
+            Transform::IDENTITY,
+        ),
+        (seg(Vec3::new(f64::INFINITY, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)), Transform::IDENTITY),
+        (seg(Vec3::new(f64::NAN, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)), Transform::IDENTITY),
+    ];
+    for (k, (core, x)) in cases.iter().enumerate() {
+        let p = core_min(core, x, &solid);
+        if k < 4 {
+            assert!(p.gap.is_finite(), "case {k}: gap {}", p.gap);
+        }
+    }
 }

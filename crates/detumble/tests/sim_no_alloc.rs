@@ -41,16 +41,24 @@ fn stepping_and_recording_allocate_nothing() {
         let mut sc = Scenario::default();
         sc.control.law = detumble::control::ControlLaw::default_for(kind);
         sc.control.following = following;
-        sc.duration = 10.0;
+        sc.duration = 11.0;
         sc.effector.schedule = [0.0, 2.0];
         let mut sim = Simulation::new(sc).unwrap();
         // with the report's replay poses too (preallocated for the run like the columns)
         let mut rec = Recorder::new(&sim).with_replay(&sim, 20.0);
-        // warm up to contact
+        // warm up to contact: 6 s, then on to the next step with a tip touching (the tips
+        // bounce under full following, whose bounce times move with the last bit of the
+        // arithmetic: a 1e-9 change of the target's spin moves the first touch by 2 s)
         for _ in 0..6000 {
             sim.step().unwrap();
         }
-        assert!(sim.records().iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact after 6 s");
+        for _ in 0..4000 {
+            if sim.records().iter().any(|r| r.in_contact) {
+                break;
+            }
+            sim.step().unwrap();
+        }
+        assert!(sim.records().iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact within 10 s");
         let before = ALLOCS.load(Ordering::SeqCst);
         for k in 0..500 {
             if k % 10 == 0 {

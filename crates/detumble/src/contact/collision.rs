@@ -315,6 +315,11 @@ pub fn segment_min(a: &Vec3, b: &Vec3, x: &Transform, solid: &Solid) -> (Proximi
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     while (hi - lo) * len > TOLERANCE {
         let mid = 0.5 * (lo + hi);
+        // a segment so long that adjacent floats in [0, 1] are further apart than the
+        // tolerance: the bracket cannot shrink further (and would spin forever)
+        if mid <= lo || mid >= hi {
+            break;
+        }
         let g = point_sdf(&(a + d * mid), x, solid).normal.dot(&d);
         if g > 0.0 {
             hi = mid;
@@ -337,6 +342,11 @@ fn golden(mut lo: f64, mut hi: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
     let mut x2 = lo + INV_PHI * (hi - lo);
     let (mut f1, mut f2) = (f(x1), f(x2));
     while hi - lo > TOLERANCE {
+        // far from the origin the floats are further apart than the tolerance: stop where the
+        // bracket no longer shrinks (else the loop would spin forever)
+        if !(x1 > lo && x2 < hi && x1 <= x2) {
+            break;
+        }
         if f1 <= f2 {
             hi = x2;
             x2 = x1;

@@ -23,7 +23,13 @@ pub struct Proximity {
 /// Closest-point query of a sphere (centre `center_world`, radius `radius`) against a box of
 /// half-extents `half` with pose `world_from_box`.
 pub fn sphere_box(center_world: &Vec3, radius: f64, world_from_box: &Transform, half: &Vec3) -> Proximity {
-    let p = world_from_box.act_inv_point(center_world);
+    box_local(&world_from_box.act_inv_point(center_world), radius, half).to_world(world_from_box)
+}
+
+/// [`sphere_box`] in the box's frame: the sphere centre `p` \[m\] and the result in box
+/// coordinates.
+#[inline]
+pub fn box_local(p: &Vec3, radius: f64, half: &Vec3) -> Proximity {
     let q = Vec3::new(p.x.clamp(-half.x, half.x), p.y.clamp(-half.y, half.y), p.z.clamp(-half.z, half.z));
     let d = p - q;
     let dist = d.norm();
@@ -41,13 +47,25 @@ pub fn sphere_box(center_world: &Vec3, radius: f64, world_from_box: &Transform, 
             2
         };
         let s = if p[k] >= 0.0 { 1.0 } else { -1.0 };
-        let mut q = p;
+        let mut q = *p;
         q[k] = s * half[k];
         let mut n = Vec3::zeros();
         n[k] = s;
         (q, n, -depth[k])
     };
-    Proximity { gap: signed - radius, point: world_from_box.act_point(&q), normal: world_from_box.rot * n_box }
+    Proximity { gap: signed - radius, point: q, normal: n_box }
+}
+
+impl Proximity {
+    /// This proximity, given in a solid's frame, in the frame of `world_from_solid`.
+    #[inline]
+    pub fn to_world(self, world_from_solid: &Transform) -> Proximity {
+        Proximity {
+            gap: self.gap,
+            point: world_from_solid.act_point(&self.point),
+            normal: world_from_solid.rot * self.normal,
+        }
+    }
 }
 
 /// Closest-point query of a sphere (centre `center_world`, radius `radius`) against a circular
@@ -62,7 +80,15 @@ pub fn sphere_cylinder(
     cyl_radius: f64,
     half_length: f64,
 ) -> Proximity {
-    let p = world_from_cyl.act_inv_point(center_world);
+    cylinder_local(&world_from_cyl.act_inv_point(center_world), radius, cyl_radius, half_length)
+        .to_world(world_from_cyl)
+}
+
+/// [`sphere_cylinder`] in the cylinder's frame: the sphere centre `p` \[m\] and the result in
+/// cylinder coordinates.
+#[inline]
+pub fn cylinder_local(p: &Vec3, radius: f64, cyl_radius: f64, half_length: f64) -> Proximity {
+    let p = *p;
     let rho = (p.x * p.x + p.y * p.y).sqrt();
     // unit radial direction (+x on the axis)
     let (ux, uy) = if rho > 0.0 { (p.x / rho, p.y / rho) } else { (1.0, 0.0) };
@@ -84,16 +110,21 @@ pub fn sphere_cylinder(
             (Vec3::new(p.x, p.y, s * half_length), Vec3::new(0.0, 0.0, s), -cap)
         }
     };
-    Proximity { gap: signed - radius, point: world_from_cyl.act_point(&q), normal: world_from_cyl.rot * n_cyl }
+    Proximity { gap: signed - radius, point: q, normal: n_cyl }
 }
 
 /// Closest-point query of a sphere against any [`Solid`] with pose `world_from_solid`.
 #[inline]
 pub fn sphere_solid(center_world: &Vec3, radius: f64, world_from_solid: &Transform, solid: &Solid) -> Proximity {
+    solid_local(&world_from_solid.act_inv_point(center_world), radius, solid).to_world(world_from_solid)
+}
+
+/// [`sphere_solid`] in the solid's frame: the sphere centre `p` \[m\] and the result in the
+/// solid's coordinates.
+#[inline]
+pub fn solid_local(p: &Vec3, radius: f64, solid: &Solid) -> Proximity {
     match *solid {
-        Solid::Box { half } => sphere_box(center_world, radius, world_from_solid, &half),
-        Solid::Cylinder { radius: r, half_length } => {
-            sphere_cylinder(center_world, radius, world_from_solid, r, half_length)
-        }
+        Solid::Box { half } => box_local(p, radius, &half),
+        Solid::Cylinder { radius: r, half_length } => cylinder_local(p, radius, r, half_length),
     }
 }

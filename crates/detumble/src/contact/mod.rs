@@ -189,18 +189,20 @@ impl ContactModel {
         let target_twist = world_from_target.act_motion(target_twist_body);
         for (k, tip) in self.tips.iter().enumerate() {
             let x = &robot_world_from_body[tip.body];
-            let c = x.act_point(&tip.center_body);
-            // nearest target part (deepest penetration wins)
+            // the tip centre in the target frame, each part's query in its own (shifted) frame,
+            // and only the nearest part's result back in the world (deepest penetration wins)
+            let c_target = world_from_target.act_inv_point(&x.act_point(&tip.center_body));
             let mut best = detect::Proximity { gap: f64::INFINITY, point: Vec3::zeros(), normal: Vec3::zeros() };
             let mut best_part = 0;
             for (b, part) in self.parts.iter().enumerate() {
-                let world_from_part = world_from_target.compose(&Transform::from_translation(part.center));
-                let p = detect::sphere_solid(&c, tip.radius, &world_from_part, &part.solid);
+                let p = detect::solid_local(&(c_target - part.center), tip.radius, &part.solid);
                 if p.gap < best.gap {
                     best = p;
                     best_part = b;
                 }
             }
+            best.point += self.parts[best_part].center;
+            let best = best.to_world(world_from_target);
             let rec = &mut records[k];
             *rec = ContactRecord {
                 gap: best.gap,

@@ -144,10 +144,15 @@ pub fn minimal_rotation(a: &JetVec3, b: &JetVec3) -> JetMat3 {
     let v = cross(a, b);
     let c = dot(a, b);
     let k = Jet::constant(1.0) / (Jet::constant(1.0) + c);
-    let z = Jet::constant(0.0);
-    let vx = [[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]];
-    let vx2 = matmul(&vx, &vx);
-    let mut s = [[z; 3]; 3];
+    // [v x]^2 written out: each entry is the one non-zero product (two on the diagonal) of
+    // the 3 x 3 product, in the same order, so the result is that of the matrix product
+    let vx2 = [
+        [-v[2] * v[2] + v[1] * -v[1], v[1] * v[0], -v[2] * -v[0]],
+        [-v[0] * -v[1], v[2] * -v[2] + -v[0] * v[0], v[2] * v[1]],
+        [v[0] * v[2], -v[1] * -v[2], -v[1] * v[1] + v[0] * -v[0]],
+    ];
+    let vx = [[Jet::default(), -v[2], v[1]], [v[2], Jet::default(), -v[0]], [-v[1], v[0], Jet::default()]];
+    let mut s = [[Jet::default(); 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
             s[i][j] = vx[i][j] + vx2[i][j] * k;

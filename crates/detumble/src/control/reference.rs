@@ -2,7 +2,7 @@
 //! joints, and the wrist (spherical-joint) reference that makes the effector follow the coning
 //! contact face.
 
-use super::jet::{matmul_const, minimal_rotation, transpose_mul_entry, Jet, JetVec3};
+use super::jet::{matmul_const, minimal_rotation, Jet, JetVec3};
 use crate::math::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -159,12 +159,25 @@ impl WristFollowing {
             return self.q0.map(|q| (q, 0.0, 0.0));
         }
         let jn: JetVec3 = std::array::from_fn(|k| Jet::new(n[k], n_dot[k], n_ddot[k]));
-        let j0: JetVec3 = std::array::from_fn(|k| Jet::constant(self.n0[k]));
-        let s = minimal_rotation(&j0, &jn);
-        // R_rel = world_from_link4^T R_des, only the five entries the angles need
-        let r_des = matmul_const(&s, &self.world_from_hand0);
-        let l4 = &self.world_from_link4;
-        let r_rel = |i: usize, j: usize| transpose_mul_entry(l4, &r_des, i, j);
+        // R_rel = L4^T S H0 with S = 1 + [v x] + (v v^T - |v|^2 1) / (1 + c), v = n0 x n,
+        // c = n0 . n (the minimal rotation), L4 = world_from_link4, H0 = world_from_hand0;
+        // entry (i, j) with l = L4 column i, h = H0 column j is
+        // l.h + v.(h x l) + ((v.l)(v.h) - |v|^2 l.h) / (1 + c): only the five entries the angles
+        // need, with jets of v only where they are needed
+        let m0 = &self.n0;
+        let v: JetVec3 = [jn[2] * m0[1] - jn[1] * m0[2], jn[0] * m0[2] - jn[2] * m0[0], jn[1] * m0[0] - jn[0] * m0[1]];
+        let dot_const = |a: &JetVec3, b: &Vec3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let k = Jet::constant(1.0) / (Jet::constant(1.0) + dot_const(&jn, m0));
+        let v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        let (l4, h0) = (&self.world_from_link4, &self.world_from_hand0);
+        let l: [Vec3; 3] = std::array::from_fn(|i| l4.column(i).into_owned());
+        let h: [Vec3; 3] = std::array::from_fn(|j| h0.column(j).into_owned());
+        let vl: [Jet; 3] = std::array::from_fn(|i| dot_const(&v, &l[i]));
+        let vh: [Jet; 3] = std::array::from_fn(|j| dot_const(&v, &h[j]));
+        let r_rel = |i: usize, j: usize| {
+            let a = l[i].dot(&h[j]);
+            Jet::constant(a) + dot_const(&v, &h[j].cross(&l[i])) + k * (vl[i] * vh[j] - v2 * a)
+        };
         // R = Rx(a) Ry(b) Rz(c): R02 = sin b, R12 = -sin a cos b, R22 = cos a cos b,
         // R01 = -cos b sin c, R00 = cos b cos c
         let b = r_rel(0, 2).asin();

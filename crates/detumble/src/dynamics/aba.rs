@@ -26,14 +26,15 @@ pub fn aba<'d>(
         let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         let vj = body.joint.motion(&v[model.v_range(i)]);
+        let k = model.rot_kind(i);
         let (wfb, v_par) = match body.parent {
-            Some(p) => (data.world_from_body[p].compose(&x), x.act_inv_motion(&data.v[p])),
+            Some(p) => (data.world_from_body[p].compose_axis(&x, k), x.act_inv_motion_axis(&data.v[p], k)),
             None => (x, Motion::ZERO),
         };
         data.world_from_body[i] = wfb;
         let vi = v_par + vj;
         data.v[i] = vi;
-        data.c[i] = vi.cross_motion(&vj);
+        data.c[i] = body.joint.cross_joint_motion(&vi, &vj);
         let inertia = &body.inertia;
         data.ia[i] = inertia.to_matrix();
         let mut pa = vi.cross_force(&inertia.mul_motion(&vi));
@@ -97,7 +98,7 @@ pub fn aba<'d>(
         let p = body.parent.expect("non-root by construction");
         let x = &data.parent_from_body[i];
         data.ia[p] += x.act_mat6(&ia_a);
-        let fp = x.act_force(&Force::from_vector(&pa_a));
+        let fp = x.act_force_axis(&Force::from_vector(&pa_a), model.rot_kind(i));
         data.pa[p] += fp;
     }
     // pass 3: accelerations, root to leaves
@@ -105,7 +106,7 @@ pub fn aba<'d>(
     for (i, body) in bodies.iter().enumerate() {
         let x = &data.parent_from_body[i];
         let a_par = match body.parent {
-            Some(p) => x.act_inv_motion(&data.a[p]),
+            Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
             None => x.act_inv_motion(&a0),
         };
         let ap = (a_par + data.c[i]).to_vector();

@@ -12,7 +12,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
         let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         data.world_from_body[i] = match body.parent {
-            Some(p) => data.world_from_body[p].compose(&x),
+            Some(p) => data.world_from_body[p].compose_axis(&x, model.rot_kind(i)),
             None => x,
         };
     }

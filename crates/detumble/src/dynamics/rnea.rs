@@ -24,8 +24,9 @@ pub fn rnea<'d>(
         let x = model.parent_from_body(i, &q[model.q_range(i)]);
         data.parent_from_body[i] = x;
         let vj = body.joint.motion(&v[model.v_range(i)]);
+        let k = model.rot_kind(i);
         let (wfb, v_par) = match body.parent {
-            Some(p) => (data.world_from_body[p].compose(&x), x.act_inv_motion(&data.v[p])),
+            Some(p) => (data.world_from_body[p].compose_axis(&x, k), x.act_inv_motion_axis(&data.v[p], k)),
             None => (x, Motion::ZERO),
         };
         data.world_from_body[i] = wfb;
@@ -51,14 +52,18 @@ pub fn rnea_on_kinematics<'d>(
         let vj = body.joint.motion(&v[vr.clone()]);
         let aj = body.joint.motion(&a[vr]);
         let a_par = match body.parent {
-            Some(p) => x.act_inv_motion(&data.a[p]),
+            Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
             None => x.act_inv_motion(&a0),
         };
         let vi = data.v[i];
-        let ai = a_par + aj + vi.cross_motion(&vj);
+        let ai = a_par + aj + body.joint.cross_joint_motion(&vi, &vj);
         data.a[i] = ai;
         let inertia = &body.inertia;
-        let mut fi = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
+        let mut fi = if model.is_massless(i) {
+            Force::ZERO
+        } else {
+            inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi))
+        };
         // (most bodies carry no external force: skip the transform for those)
         if let Some(fe) = f_ext.filter(|fe| fe[i] != Force::ZERO) {
             fi -= data.world_from_body[i].act_inv_force(&fe[i]);
@@ -71,7 +76,7 @@ pub fn rnea_on_kinematics<'d>(
         let vr = model.v_range(i);
         body.joint.project_force(&data.f[i], &mut data.tau.as_mut_slice()[vr]);
         if let Some(p) = body.parent {
-            let fp = data.parent_from_body[i].act_force(&data.f[i]);
+            let fp = data.parent_from_body[i].act_force_axis(&data.f[i], model.rot_kind(i));
             data.f[p] += fp;
         }
     }

@@ -7,8 +7,10 @@
 pub mod so3;
 pub mod spatial;
 pub mod transform;
+pub mod axis_rot;
 pub mod inertia;
 
+pub use axis_rot::AxisRot;
 pub use inertia::SpatialInertia;
 pub use spatial::{Force, Motion};
 pub use transform::Transform;

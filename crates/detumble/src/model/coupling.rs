@@ -103,6 +103,9 @@ struct Follower {
     driver_red_q: usize,
     driver_red_v: usize,
     function: CouplingFn,
+    /// Whether the previous follower has the same driver and function (its value is reused:
+    /// the three fingers of a hand).
+    repeats: bool,
 }
 
 /// The resolved reduction from tree coordinates to reduced (independent) coordinates.
@@ -182,12 +185,16 @@ impl Reduction {
         for (k, &(f, d, function)) in resolved.iter().enumerate() {
             let dr = tree_v_to_red[model.v_index(d)];
             driven_by[dr].push(k);
+            let driver_red_q = tree_q_to_red[model.q_index(d)];
+            let repeats =
+                followers.last().is_some_and(|p: &Follower| p.driver_red_q == driver_red_q && p.function == function);
             followers.push(Follower {
                 tree_q: model.q_index(f),
                 tree_v: model.v_index(f),
-                driver_red_q: tree_q_to_red[model.q_index(d)],
+                driver_red_q,
                 driver_red_v: dr,
                 function,
+                repeats,
             });
         }
         // branch-induced sparsity survives the reduction when each driver is an ancestor of its
@@ -267,8 +274,12 @@ impl Reduction {
         for (r, &t) in self.red_q_to_tree.iter().enumerate() {
             q_tree[t] = q_r[r];
         }
+        let mut g = 0.0;
         for f in &self.followers {
-            q_tree[f.tree_q] = f.function.eval(q_r[f.driver_red_q]).0;
+            if !f.repeats {
+                g = f.function.eval(q_r[f.driver_red_q]).0;
+            }
+            q_tree[f.tree_q] = g;
         }
     }
 
@@ -278,8 +289,12 @@ impl Reduction {
         for (r, &t) in self.red_v_to_tree.iter().enumerate() {
             v_tree[t] = v_r[r];
         }
+        let mut g1 = 0.0;
         for f in &self.followers {
-            v_tree[f.tree_v] = f.function.slopes(q_r[f.driver_red_q]).0 * v_r[f.driver_red_v];
+            if !f.repeats {
+                g1 = f.function.slopes(q_r[f.driver_red_q]).0;
+            }
+            v_tree[f.tree_v] = g1 * v_r[f.driver_red_v];
         }
     }
 
@@ -288,8 +303,11 @@ impl Reduction {
         for (r, &t) in self.red_v_to_tree.iter().enumerate() {
             a_tree[t] = a_r[r];
         }
+        let (mut g1, mut g2) = (0.0, 0.0);
         for f in &self.followers {
-            let (g1, g2) = f.function.slopes(q_r[f.driver_red_q]);
+            if !f.repeats {
+                (g1, g2) = f.function.slopes(q_r[f.driver_red_q]);
+            }
             let xd = v_r[f.driver_red_v];
             a_tree[f.tree_v] = g1 * a_r[f.driver_red_v] + g2 * xd * xd;
         }
@@ -300,8 +318,12 @@ impl Reduction {
         for (r, &t) in self.red_v_to_tree.iter().enumerate() {
             tau_r[r] = tau_tree[t];
         }
+        let mut g1 = 0.0;
         for f in &self.followers {
-            tau_r[f.driver_red_v] += f.function.slopes(q_r[f.driver_red_q]).0 * tau_tree[f.tree_v];
+            if !f.repeats {
+                g1 = f.function.slopes(q_r[f.driver_red_q]).0;
+            }
+            tau_r[f.driver_red_v] += g1 * tau_tree[f.tree_v];
         }
     }
 
@@ -317,7 +339,7 @@ impl Reduction {
         const BUF: usize = 32;
         let mut buf = [0.0; BUF];
         for (k, f) in self.followers.iter().enumerate().take(BUF) {
-            buf[k] = f.function.slopes(q_r[f.driver_red_q]).0;
+            buf[k] = if f.repeats { buf[k - 1] } else { f.function.slopes(q_r[f.driver_red_q]).0 };
         }
         let slope = |k: usize| {
             if k < BUF {

@@ -77,7 +77,7 @@ impl Joint {
     }
 
     /// Joint twist `S v` in the child frame, for joint velocity `v` (length `nv`).
-    #[inline]
+    #[inline(always)]
     pub fn motion(&self, v: &[f64]) -> Motion {
         match self {
             Joint::Revolute { axis } => Motion::new(axis * v[0], Vec3::zeros()),
@@ -85,6 +85,19 @@ impl Joint {
             Joint::Spherical => Motion::new(Vec3::new(v[0], v[1], v[2]), Vec3::zeros()),
             Joint::Fixed => Motion::ZERO,
             Joint::Free => Motion::from_slice(v),
+        }
+    }
+
+    /// `v x vj` for this joint's `vj = S qdot` (the velocity-product term of a body's
+    /// acceleration, child frame), skipping the half of `vj` that is zero for a revolute,
+    /// spherical or prismatic joint: equal to `v.cross_motion(vj)`.
+    #[inline(always)]
+    pub fn cross_joint_motion(&self, v: &Motion, vj: &Motion) -> Motion {
+        match self {
+            Joint::Revolute { .. } | Joint::Spherical => Motion::new(v.ang.cross(&vj.ang), v.lin.cross(&vj.ang)),
+            Joint::Prismatic { .. } => Motion::new(Vec3::zeros(), v.ang.cross(&vj.lin)),
+            Joint::Fixed => Motion::ZERO,
+            Joint::Free => v.cross_motion(vj),
         }
     }
 
@@ -208,11 +221,15 @@ impl Joint {
 #[inline]
 pub fn revolute_rotation(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
-    if axis.z == 1.0 {
+    // about -e_k by q is about e_k by -q (the mirrored arm's axes)
+    if axis.x == 0.0 && axis.y == 0.0 && axis.z.abs() == 1.0 {
+        let s = s * axis.z;
         Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-    } else if axis.y == 1.0 {
+    } else if axis.x == 0.0 && axis.z == 0.0 && axis.y.abs() == 1.0 {
+        let s = s * axis.y;
         Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-    } else if axis.x == 1.0 {
+    } else if axis.y == 0.0 && axis.z == 0.0 && axis.x.abs() == 1.0 {
+        let s = s * axis.x;
         Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
     } else {
         axis_angle(axis, angle)

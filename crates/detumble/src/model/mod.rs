@@ -41,6 +41,10 @@ pub struct DofTree {
     parent: Vec<Option<usize>>,
     ancestors: Vec<usize>,
     start: Vec<usize>,
+    /// Each DOF's ancestors as runs of consecutive indices `lo..hi`, nearest run first (a
+    /// chain of DOFs is one run: the solves work on contiguous slices).
+    runs: Vec<std::ops::Range<usize>>,
+    runs_start: Vec<usize>,
 }
 
 impl DofTree {
@@ -58,7 +62,22 @@ impl DofTree {
             }
         }
         start.push(ancestors.len());
-        DofTree { parent, ancestors, start }
+        let mut runs: Vec<std::ops::Range<usize>> = Vec::new();
+        let mut runs_start = Vec::with_capacity(parent.len() + 1);
+        for k in 0..parent.len() {
+            runs_start.push(runs.len());
+            let first = runs.len();
+            for &i in &ancestors[start[k]..start[k + 1]] {
+                // nearest first, so indices fall; extend the current run downwards
+                let own = runs.len() > first;
+                match runs.last_mut() {
+                    Some(r) if own && r.start == i + 1 => r.start = i,
+                    _ => runs.push(i..i + 1),
+                }
+            }
+        }
+        runs_start.push(runs.len());
+        DofTree { parent, ancestors, start, runs, runs_start }
     }
     /// Number of DOFs.
     #[inline]
@@ -81,6 +100,12 @@ impl DofTree {
     pub fn ancestors(&self, k: usize) -> &[usize] {
         &self.ancestors[self.start[k]..self.start[k + 1]]
     }
+    /// The ancestors of DOF `k` as runs of consecutive indices, the nearest run first (their
+    /// union is [`Self::ancestors`]).
+    #[inline]
+    pub fn ancestor_runs(&self, k: usize) -> &[std::ops::Range<usize>] {
+        &self.runs[self.runs_start[k]..self.runs_start[k + 1]]
+    }
 }
 
 /// Immutable description of a multibody tree, validated at construction.
@@ -96,6 +121,8 @@ pub struct Model {
     dof_tree: DofTree,
     dof_body: Vec<usize>,
     placement_translation_only: Vec<bool>,
+    massless: Vec<bool>,
+    rot_kind: Vec<crate::math::AxisRot>,
     subtree_end: Vec<usize>,
     couplings: coupling::Reduction,
 }
@@ -187,6 +214,20 @@ impl Model {
             }
         }
         body.placement.compose(&body.joint.transform(q_joint))
+    }
+
+    /// Whether body `i` carries no inertia at all (a massless frame between joints, such as
+    /// the paper robot's first two wrist bodies): its own inertial forces are zero.
+    #[inline]
+    pub fn is_massless(&self, i: usize) -> bool {
+        self.massless[i]
+    }
+
+    /// Sparsity of the rotation of [`Self::parent_from_body`] for body `i` (a revolute joint
+    /// about a coordinate axis behind a translation-only placement; general otherwise).
+    #[inline]
+    pub fn rot_kind(&self, i: usize) -> crate::math::AxisRot {
+        self.rot_kind[i]
     }
 
     /// Index of the body called `name`.
@@ -462,6 +503,15 @@ impl ModelBuilder {
         }
         let placement_translation_only =
             bodies.iter().map(|b| b.placement.rot == crate::math::Mat3::identity()).collect();
+        let massless = bodies.iter().map(|b| b.inertia == crate::math::SpatialInertia::ZERO).collect();
+        let rot_kind = bodies
+            .iter()
+            .zip(&placement_translation_only)
+            .map(|(b, &t)| match b.joint {
+                Joint::Revolute { axis } if t => crate::math::AxisRot::of_axis(&axis),
+                _ => crate::math::AxisRot::General,
+            })
+            .collect();
         let mut model = Model {
             name: self.name,
             bodies,
@@ -473,6 +523,8 @@ impl ModelBuilder {
             dof_tree: DofTree::new(dof_parent),
             dof_body,
             placement_translation_only,
+            massless,
+            rot_kind,
             subtree_end,
             couplings: coupling::Reduction::identity(0, 0),
         };

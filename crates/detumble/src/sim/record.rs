@@ -3,7 +3,6 @@
 //! written at the end as `timeseries.npz` ([`Recorder::write_npz`]) and/or streamed to CSV as
 //! the run goes ([`Recorder::with_csv`], so an interrupted run leaves a valid file).
 
-use super::audit::MomentumProbe;
 use super::{Observer, Simulation};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -95,7 +94,6 @@ pub struct Recorder {
     csv: Option<std::io::BufWriter<std::fs::File>>,
     /// Poses for the report's 3-D replay, when built [`Recorder::with_replay`].
     pub replay: Option<super::replay::Replay>,
-    probe: MomentumProbe,
     /// Set by [`Recorder::retain_channels`]: the records are final, `push` adds nothing.
     thinned: bool,
 }
@@ -214,7 +212,6 @@ impl Recorder {
             line: String::with_capacity(24 * n),
             csv: None,
             replay: None,
-            probe: MomentumProbe::new(sim),
             thinned: false,
         }
     }
@@ -272,7 +269,11 @@ impl Recorder {
         self.thinned = true;
     }
 
-    /// Appends the current state of `sim` (nothing after [`Recorder::retain_channels`]).
+    /// Appends the current state of `sim` (nothing after [`Recorder::retain_channels`]). Call it
+    /// where `sim` has just evaluated its current state, as from [`Observer::observe`] during
+    /// [`Simulation::run`]: tip positions and momenta are read from the kinematics workspaces
+    /// ([`Simulation::robot_data`], [`Simulation::target_data`]), which hold that state only at
+    /// the record point of a step.
     pub fn push(&mut self, sim: &Simulation) {
         if self.thinned {
             return;
@@ -323,7 +324,10 @@ impl Recorder {
         let (f_hold, tau_hold) = sim.base_hold_wrench_world();
         r.extend_from_slice(f_hold.as_slice());
         r.extend_from_slice(tau_hold.as_slice());
-        let (h_robot, h_target) = self.probe.evaluate(sim);
+        // momentum from the kinematics of the evaluation at the current state, as the tip
+        // positions above (what `sim::audit::MomentumProbe` computes on its own workspaces)
+        let h_robot = crate::dynamics::momentum(&sim.robot().model, rd);
+        let h_target = crate::dynamics::momentum(&sim.target().model, td);
         r.extend_from_slice((h_robot.lin + h_target.lin).as_slice());
         r.extend_from_slice((h_robot.ang + h_target.ang).as_slice());
         for h in [h_robot, h_target] {
