@@ -24,17 +24,21 @@ pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
         if hkk.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::NotPositiveDefinite { what: "mass matrix", index: k, pivot: hkk });
         }
-        let anc = tree.ancestors(k);
-        for (t, &i) in anc.iter().enumerate() {
+        for &i in tree.ancestors(k) {
             // H(k, i) lives at (i, k); update row i on its own ancestors j: H(i, j) at (j, i)
-            let hki = s[i + ck];
+            // (the ancestors of i are those of k beyond i, walked as runs of consecutive DOFs;
+            // their entries of column k are still H's, overwritten only at their own turn)
+            let (lo, hi) = s.split_at_mut(ck);
+            let (col_i, col_k) = (&mut lo[i * n..(i + 1) * n], &mut hi[..n]);
+            let hki = col_k[i];
             let a = hki / hkk;
-            let ci = i * n;
-            s[i + ci] -= a * hki;
-            for &j in &anc[t + 1..] {
-                s[j + ci] -= a * s[j + ck];
+            col_i[i] -= a * hki;
+            for r in tree.ancestor_runs(i) {
+                for (x, y) in col_i[r.clone()].iter_mut().zip(&col_k[r.clone()]) {
+                    *x -= a * y;
+                }
             }
-            s[i + ck] = a;
+            col_k[i] = a;
         }
     }
     Ok(())

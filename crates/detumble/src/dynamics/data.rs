@@ -24,9 +24,12 @@ pub struct Data {
     /// Composite rigid-body inertia of each subtree, world-aligned axes about the body's
     /// origin; computed by CRBA.
     pub ic: Vec<SpatialInertia>,
-    /// Motion-subspace column of each DOF in world-aligned axes about its body's origin;
+    /// Motion-subspace column of each DOF in world coordinates (about the world origin);
     /// computed by CRBA.
     pub s_world: Vec<Motion>,
+    /// Motion-subspace column of each DOF in world-aligned axes about its body's origin;
+    /// computed by CRBA.
+    pub s_axes: Vec<Motion>,
     /// Joint-space mass matrix `M(q)`, full symmetric, `nv x nv`; computed by CRBA.
     pub mass_matrix: DMatrix<f64>,
     /// Bias forces `h(q, v) = C(q, v) v + g(q) - J^T f_ext`, length `nv`; computed by
@@ -75,6 +78,7 @@ impl Data {
             tau: DVector::zeros(nv),
             ic: vec![SpatialInertia::ZERO; nb],
             s_world: vec![Motion::ZERO; nv],
+            s_axes: vec![Motion::ZERO; nv],
             mass_matrix: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
             chol: DMatrix::zeros(nv, nv),
