@@ -211,10 +211,7 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
         "{}".to_string()
     } else {
         // a released run's metrics cover the grasp, up to the trigger
-        let grasp_end = match &result {
-            Ok(Some(detumble::sim::StopReason::Released { t, .. })) => Some(*t),
-            _ => None,
-        };
+        let grasp_end = result.as_ref().ok().and_then(|s| s.as_ref()?.release_time());
         let summary = summarize_grasp(&rec, METRIC_WINDOW, stop_omega, grasp_end)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         serde_json::to_string(&summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))?

@@ -100,39 +100,12 @@ pub fn dot(a: &JetVec3, b: &JetVec3) -> Jet {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Matrix product.
-pub fn matmul(a: &JetMat3, b: &JetMat3) -> JetMat3 {
-    let mut c = [[Jet::default(); 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
-}
-
 /// `a b` for a jet matrix `a` and a constant matrix `b` (no products of derivatives).
 pub fn matmul_const(a: &JetMat3, b: &crate::math::Mat3) -> JetMat3 {
     let mut c = [[Jet::default(); 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
             c[i][j] = a[i][0] * b[(0, j)] + a[i][1] * b[(1, j)] + a[i][2] * b[(2, j)];
-        }
-    }
-    c
-}
-
-/// Entry `(i, j)` of `a^T b` for a constant matrix `a` and a jet matrix `b`.
-pub fn transpose_mul_entry(a: &crate::math::Mat3, b: &JetMat3, i: usize, j: usize) -> Jet {
-    b[0][j] * a[(0, i)] + b[1][j] * a[(1, i)] + b[2][j] * a[(2, i)]
-}
-
-/// A constant matrix as jets.
-pub fn constant_mat(m: &crate::math::Mat3) -> JetMat3 {
-    let mut c = [[Jet::default(); 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = Jet::constant(m[(i, j)]);
         }
     }
     c

@@ -8,14 +8,7 @@ use nalgebra::DMatrix;
 /// Joint-space mass matrix `M(q)` (full symmetric, `nv x nv`) into `data.mass_matrix`.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     debug_assert_eq!(q.len(), model.nq());
-    for (i, body) in model.bodies().iter().enumerate() {
-        let x = model.parent_from_body(i, &q[model.q_range(i)]);
-        data.parent_from_body[i] = x;
-        data.world_from_body[i] = match body.parent {
-            Some(p) => data.world_from_body[p].compose_axis(&x, model.rot_kind(i)),
-            None => x,
-        };
-    }
+    super::forward_kinematics(model, data, q, None, None);
     crba_from_placements(model, data);
     &data.mass_matrix
 }

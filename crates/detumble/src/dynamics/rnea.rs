@@ -20,18 +20,7 @@ pub fn rnea<'d>(
     debug_assert_eq!(v.len(), model.nv());
     debug_assert_eq!(a.len(), model.nv());
     // kinematics: placements and twists, then the dynamics passes on them
-    for (i, body) in model.bodies().iter().enumerate() {
-        let x = model.parent_from_body(i, &q[model.q_range(i)]);
-        data.parent_from_body[i] = x;
-        let vj = body.joint.motion(&v[model.v_range(i)]);
-        let k = model.rot_kind(i);
-        let (wfb, v_par) = match body.parent {
-            Some(p) => (data.world_from_body[p].compose_axis(&x, k), x.act_inv_motion_axis(&data.v[p], k)),
-            None => (x, Motion::ZERO),
-        };
-        data.world_from_body[i] = wfb;
-        data.v[i] = v_par + vj;
-    }
+    super::forward_kinematics(model, data, q, Some(v), None);
     rnea_on_kinematics(model, data, v, a, f_ext)
 }
 

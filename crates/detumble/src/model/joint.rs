@@ -1,7 +1,7 @@
 //! Joint models: transform, motion subspace and configuration maps (`jcalc` in RBDA §4.4).
 
 use crate::math::so3::{axis_angle, quat_exp, quat_log, quat_mul, quat_to_matrix, se3_v, se3_v_inv};
-use crate::math::{Force, Mat3, Motion, Transform, Vec3};
+use crate::math::{AxisRot, Force, Mat3, Motion, Transform, Vec3};
 
 /// A joint between a body and its parent. The body frame is the joint's child frame; the
 /// joint's parent frame is fixed to the parent body at the body's `placement`.
@@ -222,17 +222,20 @@ impl Joint {
 pub fn revolute_rotation(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     // about -e_k by q is about e_k by -q (the mirrored arm's axes)
-    if axis.x == 0.0 && axis.y == 0.0 && axis.z.abs() == 1.0 {
-        let s = s * axis.z;
-        Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-    } else if axis.x == 0.0 && axis.z == 0.0 && axis.y.abs() == 1.0 {
-        let s = s * axis.y;
-        Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-    } else if axis.y == 0.0 && axis.z == 0.0 && axis.x.abs() == 1.0 {
-        let s = s * axis.x;
-        Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
-    } else {
-        axis_angle(axis, angle)
+    match AxisRot::of_axis(axis) {
+        AxisRot::Z => {
+            let s = s * axis.z;
+            Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        }
+        AxisRot::Y => {
+            let s = s * axis.y;
+            Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+        }
+        AxisRot::X => {
+            let s = s * axis.x;
+            Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+        }
+        AxisRot::General => axis_angle(axis, angle),
     }
 }
 

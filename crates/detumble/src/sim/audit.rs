@@ -1,6 +1,8 @@
-//! What a user needs to audit a run's momentum from its records: the spatial momentum of the
-//! robot and of the target (world axes, about the world origin), evaluated on workspaces of its
-//! own so that recording does not depend on what the integrator's last stage left behind.
+//! What a user needs to audit a run's momentum: the spatial momentum of the robot and of the
+//! target (world axes, about the world origin) at a simulation's current state, evaluated on
+//! workspaces of its own, so that it can be called at any point of a run. (The recorder reads
+//! the same quantities from the kinematics of the record point instead;
+//! `tests/audit.rs` checks that both agree bit for bit.)
 
 use super::Simulation;
 use crate::dynamics::{forward_kinematics, momentum, Data};

@@ -275,7 +275,8 @@ pub fn run_to_folder_with(
         Err(e) => ("diverged", Some(e.to_string())),
     };
     let release = result.as_ref().ok().and_then(|s| Release::of(s, &supervisor));
-    let summary = summarize_grasp(&rec, window, stop_omega, release.as_ref().map(|r| r.t))?;
+    let grasp_end = result.as_ref().ok().and_then(StopReason::release_time);
+    let summary = summarize_grasp(&rec, window, stop_omega, grasp_end)?;
     let non_tip_contacts = NonTipContact::of(&sim);
     let warnings = non_tip_contacts.iter().map(NonTipContact::warning).collect();
     let mut report = RunReport {

@@ -66,6 +66,14 @@ impl Samples {
         }
     }
 
+    /// The samples as a column of `timeseries.npz`, at their own precision.
+    pub fn as_column(&self) -> crate::npz::Column<'_> {
+        match self {
+            Samples::F64(v) => crate::npz::Column::F64(v),
+            Samples::F32(v) => crate::npz::Column::F32(v),
+        }
+    }
+
     /// Removes every sample.
     pub fn clear(&mut self) {
         match self {
@@ -374,20 +382,8 @@ impl Recorder {
     /// `manifest.json`. Allocates (call it after the run).
     pub fn write_npz(&self, path: &std::path::Path, every: usize) -> Result<()> {
         use crate::npz::Column;
-        let columns: Vec<(&str, Column)> = self
-            .channels
-            .iter()
-            .zip(&self.columns)
-            .map(|(c, v)| {
-                (
-                    c.name.as_str(),
-                    match v {
-                        Samples::F64(v) => Column::F64(v),
-                        Samples::F32(v) => Column::F32(v),
-                    },
-                )
-            })
-            .collect();
+        let columns: Vec<(&str, Column)> =
+            self.channels.iter().zip(&self.columns).map(|(c, v)| (c.name.as_str(), v.as_column())).collect();
         let bytes = crate::npz::to_bytes_every(&columns, every, NPZ_LEVEL, path)?;
         let (dir, file) = match (path.parent(), path.file_name().and_then(|f| f.to_str())) {
             (Some(d), Some(f)) => (d, f),

@@ -539,6 +539,14 @@ impl super::Simulation {
 }
 
 impl super::StopReason {
+    /// The supervisor's trigger time \[s\] of a released run (the end of its grasp), else None.
+    pub fn release_time(&self) -> Option<f64> {
+        match *self {
+            super::StopReason::Released { t, .. } => Some(t),
+            _ => None,
+        }
+    }
+
     /// The status word of run outputs: `duration`, `detumbled` or `released`.
     pub fn status(&self) -> &'static str {
         match self {

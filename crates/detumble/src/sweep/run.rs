@@ -165,10 +165,7 @@ pub fn run_case(sweep: &Sweep, id: u64, runs: Option<&Path>) -> CaseOutcome {
             Err(e) if is_divergence(e) => ("diverged", e.to_string()),
             Err(e) => ("error", e.to_string()),
         };
-        let grasp_end = match &result {
-            Ok(StopReason::Released { t, .. }) => Some(*t),
-            _ => None,
-        };
+        let grasp_end = result.as_ref().ok().and_then(StopReason::release_time);
         Ok((status.to_string(), message, sim.t(), Some(summarize_grasp(&rec, window, stop_omega, grasp_end)?)))
     }));
     let (status, message, simulated, summary) = match attempt {
