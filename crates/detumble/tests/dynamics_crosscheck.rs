@@ -101,8 +101,9 @@ fn external_forces_enter_as_jacobian_transpose() {
 
 #[test]
 fn rnea_on_kinematics_reuses_forward_kinematics_exactly() {
-    // the split entry point (kinematics first, then RNEA without recomputing the joint
-    // transforms) performs the same operations: bitwise-equal joint forces
+    // the split entry point (kinematics first, then RNEA on them, which is also how `rnea`
+    // itself is built) run again on the workspace the full call left behind: bitwise-equal
+    // joint forces, so no pass reads a stale value (e.g. accumulates into last call's forces)
     use detumble::dynamics::{forward_kinematics, rnea_on_kinematics};
     for (k, model) in random_trees().iter().chain(std::iter::once(&dual_arm())).enumerate() {
         let mut rng = Rng::new(500 + k as u64);

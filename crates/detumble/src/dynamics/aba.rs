@@ -1,6 +1,6 @@
 //! Articulated-body algorithm for forward dynamics (RBDA Table 7.1, floating base as in §9.3).
 
-use super::{forward_kinematics, Data};
+use super::Data;
 use crate::math::{Force, Mat6, Motion, Vec6};
 use crate::model::{Joint, Model};
 use nalgebra::{DVector, Matrix3, Vector3};
@@ -21,11 +21,21 @@ pub fn aba<'d>(
     debug_assert_eq!(v.len(), model.nv());
     debug_assert_eq!(tau.len(), model.nv());
     let bodies = model.bodies();
-    // pass 1: kinematics, velocity-product accelerations, bias forces
-    forward_kinematics(model, data, q, Some(v), None);
+    // pass 1: kinematics, velocity-product accelerations, bias forces (fused in one loop, not
+    // `forward_kinematics` followed by a second pass: the second walk over the bodies cost
+    // about 4 % of the call)
     for (i, body) in bodies.iter().enumerate() {
+        let x = model.parent_from_body(i, &q[model.q_range(i)]);
+        data.parent_from_body[i] = x;
         let vj = body.joint.motion(&v[model.v_range(i)]);
-        let (vi, wfb) = (data.v[i], data.world_from_body[i]);
+        let k = model.rot_kind(i);
+        let (wfb, v_par) = match body.parent {
+            Some(p) => (data.world_from_body[p].compose_axis(&x, k), x.act_inv_motion_axis(&data.v[p], k)),
+            None => (x, Motion::ZERO),
+        };
+        data.world_from_body[i] = wfb;
+        let vi = v_par + vj;
+        data.v[i] = vi;
         data.c[i] = body.joint.cross_joint_motion(&vi, &vj);
         let inertia = &body.inertia;
         data.ia[i] = inertia.to_matrix();
