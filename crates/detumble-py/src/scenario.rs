@@ -21,12 +21,17 @@ pub struct PyScenario {
     pub inner: Scenario,
     /// Where it came from (built-in name or file), for messages.
     pub source: String,
+    /// Whether `dt` was written or set; if not, it follows the integrator (a `set` of
+    /// `integrator` then gets that integrator's default step, as a scenario file would).
+    pub dt_given: bool,
 }
 
 impl PyScenario {
     fn parse(py: Python<'_>, text: &str, source: &str, overrides: &[String]) -> PyResult<Self> {
         let inner = parse_scenario(text, source, overrides).map_err(|e| from_scenario(py, &e))?;
-        Ok(PyScenario { inner, source: source.to_string() })
+        let written = toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("dt"));
+        let dt_given = written || overrides.iter().any(|o| o.split('=').next().map(str::trim) == Some("dt"));
+        Ok(PyScenario { inner, source: source.to_string(), dt_given })
     }
 
     fn table(&self, py: Python<'_>) -> PyResult<toml::Table> {
@@ -139,7 +144,11 @@ impl PyScenario {
     /// result is validated. ``value``: bool, int, float, str, list or dict, in the field's unit.
     fn set(&self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
         let v = to_toml(path, value)?;
-        let text = toml::to_string(&self.inner).map_err(|e| scenario_error(py, &self.source, e.to_string()))?;
+        let mut table = self.table(py)?;
+        if !self.dt_given {
+            table.remove("dt");
+        }
+        let text = toml::to_string(&table).map_err(|e| scenario_error(py, &self.source, e.to_string()))?;
         Self::parse(py, &text, &self.source, &[format!("{path}={v}")])
     }
 
@@ -189,7 +198,8 @@ impl PyScenario {
         self.inner.dt
     }
 
-    /// Integrator (``bdf2``, ``rosenbrock2``, ``linearly_implicit``, ``rk4``, ``semi_implicit_euler``).
+    /// Integrator (``bdf3``, ``bdf2``, ``bdf4``, ``rosenbrock2``, ``linearly_implicit``, ``rk4``,
+    /// ``semi_implicit_euler``).
     #[getter]
     fn integrator(&self, py: Python<'_>) -> PyResult<String> {
         self.get(py, "integrator")?.extract()

@@ -291,7 +291,7 @@ impl PySimulation {
     #[getter]
     fn scenario(&self) -> PyResult<PyScenario> {
         let g = self.lock()?;
-        Ok(PyScenario { inner: g.sim.scenario().clone(), source: g.sim.scenario().name.clone() })
+        Ok(PyScenario { inner: g.sim.scenario().clone(), source: g.sim.scenario().name.clone(), dt_given: true })
     }
 
     /// The Python controller in the loop, or None (the built-in one).
@@ -376,7 +376,7 @@ impl PySimulation {
     }
 
     /// Sets the state from a dict as ``state()`` returns it (every key needed; arrays of the
-    /// same shapes). The round trip is exact; the multistep (``bdf2``) history restarts.
+    /// same shapes). The round trip is exact; the multistep (``bdf3``, ``bdf2``) history restarts.
     /// Wrong shapes raise ``ShapeError``, non-finite values ``InputError``.
     fn set_state(&self, py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<()> {
         let mut g = self.lock()?;

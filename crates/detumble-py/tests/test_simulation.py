@@ -26,7 +26,7 @@ def test_step_and_advance_to():
     sim.step(9)
     assert sim.steps == 10 and sim.t == pytest.approx(10 * sim.dt, abs=0)
     sim.advance_to(0.5)
-    assert sim.steps == 500
+    assert sim.steps == round(0.5 / sim.dt)
     with pytest.raises(ValueError):
         sim.advance_to(0.1)
     assert "Simulation(" in repr(sim) and sim.scenario.name == "sim2_ppasmc"

@@ -16,9 +16,14 @@ use std::collections::HashMap;
 use std::path::Path;
 
 /// A 3 s run of the default scenario (Simulation 2, base held) with the hands closing from
-/// t = 0, so that the tips touch within the run; files in `dir`.
+/// t = 0, so that the tips touch within the run; files in `dir`. At a 1 ms step: the balance
+/// below bounds only the quadrature of the 100 Hz samples, so the integrator's own momentum
+/// error must be below it. At the default 5 ms (BDF3) the residuals exceed it: 8.6e-5 N s
+/// against 4.0e-5 for the linear balance, and the hands' impacts leave 6.8e-4 N m s (0.29 %
+/// of the angular impulse) in the angular one, against 4.6e-5 at 1 ms and 3.3e-5 at 2.5 ms
+/// (measured).
 fn run(dir: &Path) -> std::path::PathBuf {
-    let mut sc = Scenario { duration: 3.0, name: "audit".into(), ..Default::default() };
+    let mut sc = Scenario { duration: 3.0, name: "audit".into(), dt: 1e-3, ..Default::default() };
     sc.effector.schedule = [0.0, 0.5];
     assert!(sc.base.hold, "the audit needs a base hold (the only external wrench)");
     let options = RunOptions { timeseries: TimeseriesFormat::Both, npz_dt: Some(sc.record_dt), ..Default::default() };

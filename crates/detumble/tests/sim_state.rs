@@ -16,6 +16,8 @@ fn short(kind: ControllerKind, integrator: IntegratorKind) -> Scenario {
     let mut sc = Scenario::default();
     sc.control.law = detumble::control::ControlLaw::default_for(kind);
     sc.integrator = integrator;
+    // the step a scenario file that names this integrator gets
+    sc.dt = integrator.default_dt(sc.control.dt);
     if !integrator.is_continuous() {
         // a sampled (zero-order-hold) controller needs the apparent-inertia estimate
         sc.control.beta_estimate = BetaEstimate::Apparent;

@@ -89,57 +89,81 @@ fn table5(m: &metrics::Summary) -> Vec<(String, f64)> {
     out
 }
 
-/// The full 900 s Simulation-2 run at the default step (BDF2, 1 ms) against the same run at
-/// half the step: every Table 5 metric changes by less than 1 % (measured at the commit of
-/// this test: at most 0.22 %, the PPASMC joint-5 error mean; deceleration, forces and torques
-/// by <= 0.01 %). The resultant force is compared on the normal-force scale (see `table5`).
-fn table5_converges_under_step_halving(name: &str) {
-    let a = builtin(name);
-    assert_eq!(a.dt, 1e-3, "the test is meant for the default step");
-    let mut b = a.clone();
-    b.dt = 0.5 * a.dt;
-    let (ra, reca) = run(a);
-    let (rb, recb) = run(b);
-    assert!(ra.is_ok() && rb.is_ok(), "{name}: {ra:?} {rb:?}");
-    let (ma, mb) =
-        (metrics::summarize(&reca, [400.0, 500.0]).unwrap(), metrics::summarize(&recb, [400.0, 500.0]).unwrap());
-    for ((name_a, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
-        let change = if name_a.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
-        assert!(change < 0.01, "{name} {name_a}: {x} (1 ms) vs {y} (0.5 ms), change {change:.2e}");
+/// The largest change of a Table 5 metric between two summaries, with its name (the resultant
+/// force on the normal-force scale, see `table5`).
+fn table5_change(a: &metrics::Summary, b: &metrics::Summary) -> (f64, String) {
+    let mut worst = (0.0, String::new());
+    for ((n, x), (_, y)) in table5(a).into_iter().zip(table5(b)) {
+        let change = if n.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
+        if change > worst.0 {
+            worst = (change, n);
+        }
     }
+    worst
+}
+
+/// The full 900 s Simulation-2 run at the default step (BDF3, 5 ms) against the same run at
+/// half the step, and against the second-order BDF2 at 1 ms (the default before BDF3, and
+/// what the paper's numbers in `docs/reproduction.md` were first reproduced with). Step
+/// halving moves every Table 5 metric by less than 1 %; BDF2 at 1 ms is within 0.5 % (the
+/// speed issue's acceptance bound: BDF2's own error at 1 ms is up to 0.24 %, measured against
+/// BDF4 at 0.5 ms). Measured at the commit of this test: halving 0.10 % (PPASMC, displacement
+/// range), 0.008 % (SMC); against BDF2 0.39 % (PPASMC, the joint-5 error mean), 0.005 % (SMC).
+/// Window 400-500 s.
+fn table5_converges(name: &str) {
+    let a = builtin(name);
+    assert_eq!(a.dt, Scenario::default().dt, "the test is meant for the default step");
+    assert_eq!(a.integrator, Scenario::default().integrator);
+    let mut half = a.clone();
+    half.dt = 0.5 * a.dt;
+    let mut bdf2 = a.clone();
+    bdf2.integrator = detumble::sim::IntegratorKind::Bdf2;
+    bdf2.dt = 1e-3;
+    let summary = |sc: Scenario| {
+        let (r, rec) = run(sc);
+        assert!(r.is_ok(), "{name}: {r:?}");
+        metrics::summarize(&rec, [400.0, 500.0]).unwrap()
+    };
+    let (m, mh, m2) = (summary(a), summary(half), summary(bdf2));
+    let (c, n) = table5_change(&m, &mh);
+    eprintln!("{name}: step halving moves {n} most, by {c:.2e}");
+    assert!(c < 0.01, "{name} {n}: step halving changes it by {c:.2e}");
+    let (c, n) = table5_change(&m, &m2);
+    eprintln!("{name}: BDF2 at 1 ms moves {n} most, by {c:.2e}");
+    assert!(c < 0.005, "{name} {n}: BDF2 at 1 ms changes it by {c:.2e}");
 }
 
 #[test]
-fn table5_ppasmc_converges_under_step_halving() {
-    table5_converges_under_step_halving("sim2_ppasmc");
+fn table5_ppasmc_converges() {
+    table5_converges("sim2_ppasmc");
 }
 
 #[test]
-fn table5_smc_converges_under_step_halving() {
-    table5_converges_under_step_halving("sim2_smc");
+fn table5_smc_converges() {
+    table5_converges("sim2_smc");
 }
 
 #[test]
-fn bdf2_and_rosenbrock_agree() {
-    // two different second-order methods (one- and two-step) at the default 1 ms on the same
-    // 200 s of Simulation 2 (contact from 20 s): their Table 5 metrics agree within the 1 %
-    // that step halving is held to (measured: at most 0.56 %, the PPASMC joint-4 error mean;
-    // <= 0.05 % for deceleration, forces and torques). Window 150-200 s for the windowed
-    // metrics.
+fn the_default_and_rosenbrock_agree() {
+    // two different methods (the default three-step BDF3 at 5 ms, the one-step ROS2 at the
+    // 1 ms its accuracy was measured at) on the same 200 s of Simulation 2 (contact from 20 s):
+    // their Table 5 metrics agree within the 1 % that step halving is held to (measured at the
+    // commit of this test: 0.43 % PPASMC, the joint-4 error mean; 0.26 % SMC, the tip-distance
+    // range). Window 150-200 s.
     for name in ["sim2_ppasmc", "sim2_smc"] {
         let mut a = builtin(name);
         a.duration = 200.0;
         let mut b = a.clone();
         b.integrator = detumble::sim::IntegratorKind::Rosenbrock2;
+        b.dt = 1e-3;
         let (ra, reca) = run(a);
         let (rb, recb) = run(b);
         assert!(ra.is_ok() && rb.is_ok());
         let (ma, mb) =
             (metrics::summarize(&reca, [150.0, 200.0]).unwrap(), metrics::summarize(&recb, [150.0, 200.0]).unwrap());
-        for ((n, x), (_, y)) in table5(&ma).into_iter().zip(table5(&mb)) {
-            let change = if n.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
-            assert!(change < 0.01, "{name} {n}: {x} (bdf2) vs {y} (rosenbrock2), change {change:.2e}");
-        }
+        let (c, n) = table5_change(&ma, &mb);
+        eprintln!("{name}: default vs rosenbrock2 at 1 ms: {n} by {c:.2e}");
+        assert!(c < 0.01, "{name} {n}: default vs rosenbrock2 differ by {c:.2e}");
     }
 }
 
@@ -196,4 +220,44 @@ fn divergence_stops_with_the_quantity_and_keeps_the_record() {
     let t = rec.column("t").unwrap();
     assert!(t.windows(2).all(|w| w[1] > w[0]));
     assert!(rec.column("omega_y").unwrap()[..rec.len() / 2].iter().all(|x| x.is_finite()));
+}
+
+/// The BDF methods converge at their order on a smooth stretch (the first 2 s of Simulation 2:
+/// the arms move, no contact, so no restart after the start): the end state's error (robot
+/// configuration and velocity) against BDF4 at a sixteenth of the coarsest step falls by about
+/// `2^m` per halving of 10, 5 and 2.5 ms. Measured: BDF2 2.04 and 2.01, BDF3 2.92 and 2.88;
+/// required: within 0.3 of the order. BDF4 is started by ROS2, BDF2 and BDF3, whose local
+/// errors (`O(h^3)`, `O(h^3)`, `O(h^4)`) bound it to third order over a stretch this short
+/// (measured 1.78 and 2.81), so it is only required to be more accurate than BDF3.
+#[test]
+fn the_bdf_methods_converge_at_their_order() {
+    use detumble::sim::IntegratorKind::{Bdf2, Bdf3, Bdf4};
+    let end_state = |integrator, dt: f64| {
+        let sc = Scenario { integrator, dt, record_dt: 0.04, ..Default::default() };
+        let mut sim = Simulation::new(sc).unwrap();
+        for _ in 0..(2.0 / dt).round() as usize {
+            sim.step().unwrap();
+        }
+        assert!(sim.records().iter().all(|r| !r.in_contact), "contact in the smooth stretch");
+        [sim.q(), sim.v()].concat()
+    };
+    let reference = end_state(Bdf4, 1e-2 / 16.0);
+    let errors = |integrator| -> Vec<f64> {
+        [1e-2, 5e-3, 2.5e-3]
+            .iter()
+            .map(|&dt| {
+                end_state(integrator, dt).iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+            })
+            .collect()
+    };
+    let (e2, e3, e4) = (errors(Bdf2), errors(Bdf3), errors(Bdf4));
+    for (name, err, order) in [("bdf2", &e2, 2.0), ("bdf3", &e3, 3.0)] {
+        for w in err.windows(2) {
+            let p = (w[0] / w[1]).log2();
+            assert!(p > order - 0.3, "{name}: observed order {p:.2} (errors {err:?})");
+        }
+    }
+    for k in 0..3 {
+        assert!(e4[k] < e3[k], "bdf4 less accurate than bdf3: {e4:?} vs {e3:?}");
+    }
 }

@@ -158,6 +158,9 @@ impl JointController for ComputedTorque {
             dq_dedot[k] = m * self.gains[k].kd();
         }
     }
+    fn inertia_feedback(&self, k: usize) -> Option<(f64, f64)> {
+        self.gains.get(k).map(|g| (g.kp(), g.kd()))
+    }
     fn advance(&mut self, _dt: f64) {}
     fn update(&mut self, _t: f64, _dt: f64, e: &[f64], e_dot: &[f64], xr_ddot: &[f64], q: &mut [f64]) {
         self.law(e, e_dot, xr_ddot, q);

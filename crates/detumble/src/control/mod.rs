@@ -159,6 +159,13 @@ pub trait JointController {
     fn integral_feedback(&self, _k: usize) -> Option<(usize, f64, f64)> {
         None
     }
+    /// For DOF `k`, gains `(K_p [1/s^2], K_d [1/s])` if the feedback goes through the arm's
+    /// inertia, `dQ/de = M_aa K_p`, `dQ/de_dot = M_aa K_d` (computed torque), so that an
+    /// implicit integrator holds the whole block rather than its diagonal; `None` (the
+    /// default) if the slopes of `linearize` are the feedback.
+    fn inertia_feedback(&self, _k: usize) -> Option<(f64, f64)> {
+        None
+    }
     /// Resets the clamp-event counter to `n` (a multi-stage integrator counts each step once).
     fn set_clamp_events(&mut self, _n: u64) {}
     /// Hands over the actuator limits `|Q_k| <= q_max[k]` of its DOFs (joints \[N m\], drive

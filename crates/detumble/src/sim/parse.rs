@@ -435,6 +435,10 @@ pub fn parse_scenario(text: &str, source: &str, overrides: &[String]) -> Result<
         // round trip, so the next override sees every default of a table this one switched
         table = to_table(&scenario)?;
     }
+    // a step not written anywhere is the integrator's own default
+    if doc.spans.line("dt").is_none() && !overrides.iter().any(|o| o.key == "dt") {
+        scenario.dt = scenario.integrator.default_dt(scenario.control.dt);
+    }
     // where a value came from: the last override that set it or an enclosing table, else the file
     let locate = |field: &str| -> (String, Option<usize>) {
         let covers = |k: &str| field == k || field.starts_with(&format!("{k}.")) || field.starts_with(&format!("{k}["));

@@ -59,7 +59,7 @@ pub enum BetaEstimate {
 #[serde(try_from = "RawControl")]
 pub struct ControlParams {
     /// Controller sample period \[s\] for the sampled integrators (zero-order hold; default
-    /// 1e-3). The continuous integrators (the default `bdf2`, `rosenbrock2`, `linearly_implicit`)
+    /// 1e-3). The continuous integrators (the default `bdf3`, `bdf2`, `rosenbrock2`, ...)
     /// evaluate the controllers at every plant step instead and ignore it.
     pub dt: f64,
     /// How the wrist follows the coning face.
@@ -231,6 +231,11 @@ pub enum IntegratorKind {
     /// are taken by ROS2, and a recorded step also evaluates the loop at the state itself (so
     /// records are of the state, not of the extrapolation).
     Bdf2,
+    /// Linearly implicit three-step BDF3, otherwise as `bdf2`: third order, one evaluation per
+    /// step; the order rises from ROS2's through BDF2's in the two steps after a start.
+    Bdf3,
+    /// Linearly implicit four-step BDF4, otherwise as `bdf3`: fourth order.
+    Bdf4,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,
     /// Semi-implicit (symplectic) Euler: one evaluation per step, first order.
@@ -238,10 +243,29 @@ pub enum IntegratorKind {
 }
 
 impl IntegratorKind {
+    /// The plant step \[s\] a scenario that does not set `dt` gets with this integrator: 5 ms
+    /// for `bdf3` and `bdf4`, 1 ms for `bdf2`, `rosenbrock2` and `linearly_implicit` (the steps
+    /// their accuracy was measured at, `docs/control.md` §7), and the controller's period
+    /// `control_dt` \[s\] for the sampled ones.
+    pub fn default_dt(self, control_dt: f64) -> f64 {
+        match self {
+            IntegratorKind::Bdf3 | IntegratorKind::Bdf4 => 5e-3,
+            IntegratorKind::Bdf2 | IntegratorKind::Rosenbrock2 | IntegratorKind::LinearlyImplicit => 1e-3,
+            IntegratorKind::Rk4 | IntegratorKind::SemiImplicitEuler => control_dt,
+        }
+    }
+
     /// Whether the controllers run in continuous time (evaluated at every plant step and
     /// integrated with the plant) rather than sampled with a zero-order hold.
     pub fn is_continuous(self) -> bool {
-        matches!(self, IntegratorKind::LinearlyImplicit | IntegratorKind::Rosenbrock2 | IntegratorKind::Bdf2)
+        matches!(
+            self,
+            IntegratorKind::LinearlyImplicit
+                | IntegratorKind::Rosenbrock2
+                | IntegratorKind::Bdf2
+                | IntegratorKind::Bdf3
+                | IntegratorKind::Bdf4
+        )
     }
 }
 
@@ -255,16 +279,18 @@ pub struct Scenario {
     pub description: String,
     /// Simulated time \[s\].
     pub duration: f64,
-    /// Plant integration step \[s\] (default 1e-3; with a sampled integrator it must divide
-    /// `control.dt`).
+    /// Plant integration step \[s\]: 5e-3 by default, for the default `bdf3`. A scenario file
+    /// that does not set it gets [`IntegratorKind::default_dt`] of its integrator (1e-3 for
+    /// `bdf2`, `control.dt` for a sampled one). With a sampled integrator it must divide
+    /// `control.dt`.
     pub dt: f64,
     /// Integrator.
     pub integrator: IntegratorKind,
     /// Recording interval \[s\] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
     pub record_dt: f64,
-    /// `bdf2`: steps between fresh mass matrices in the iteration matrix `W` (default 20; 1:
-    /// every step). The step's right-hand side always uses the exact dynamics; a W-method stays
-    /// second order with an approximate `W` (`docs/control.md` §7).
+    /// `bdf2`, `bdf3`, `bdf4`: steps between fresh mass matrices in the iteration matrix `W`
+    /// (default 20; 1: every step). The step's right-hand side always uses the exact dynamics; a
+    /// W-method keeps its order with an approximate `W` (`docs/control.md` §7).
     pub mass_matrix_refresh: u32,
     /// Stop early once the target's |omega| falls below this [deg/s] (none by default).
     pub stop_omega_deg: Option<f64>,
@@ -296,8 +322,8 @@ impl Default for Scenario {
             name: "ppasmc".into(),
             description: "Simulation 2: PPASMC, deformable effectors, 900 s".into(),
             duration: 900.0,
-            dt: 1e-3,
-            integrator: IntegratorKind::Bdf2,
+            dt: 5e-3,
+            integrator: IntegratorKind::Bdf3,
             record_dt: 0.01,
             mass_matrix_refresh: 20,
             stop_omega_deg: None,

@@ -5,7 +5,7 @@
 //!
 //! A new integrator is one file here plus one arm of [`Integrator`].
 
-mod bdf2;
+mod bdf;
 mod euler;
 mod linearly_implicit;
 mod rk4;
@@ -41,8 +41,9 @@ pub(crate) enum Integrator {
     LinearlyImplicit(linearly_implicit::LinearlyImplicit),
     /// The Rosenbrock-W method ROS2, continuous control.
     Rosenbrock2(rosenbrock2::Rosenbrock2),
-    /// Linearly implicit BDF2 (ROS2 at start-up and after contact events), continuous control.
-    Bdf2(Box<bdf2::Bdf2>),
+    /// Linearly implicit BDF of order 2 to 4 (ROS2 at start-up and after contact events),
+    /// continuous control.
+    Bdf(Box<bdf::Bdf>),
 }
 
 impl Integrator {
@@ -56,7 +57,9 @@ impl Integrator {
                 Integrator::LinearlyImplicit(linearly_implicit::LinearlyImplicit::new(nv))
             }
             IntegratorKind::Rosenbrock2 => Integrator::Rosenbrock2(rosenbrock2::Rosenbrock2::new(nq, nv, arms)),
-            IntegratorKind::Bdf2 => Integrator::Bdf2(Box::new(bdf2::Bdf2::new(nq, nv, arms, refresh))),
+            IntegratorKind::Bdf2 => Integrator::Bdf(Box::new(bdf::Bdf::new(2, nq, nv, arms, refresh))),
+            IntegratorKind::Bdf3 => Integrator::Bdf(Box::new(bdf::Bdf::new(3, nq, nv, arms, refresh))),
+            IntegratorKind::Bdf4 => Integrator::Bdf(Box::new(bdf::Bdf::new(4, nq, nv, arms, refresh))),
         }
     }
 
@@ -68,7 +71,7 @@ impl Integrator {
             Integrator::Rk4(i) => i.begin(p),
             Integrator::LinearlyImplicit(i) => i.begin(p),
             Integrator::Rosenbrock2(i) => i.begin(p),
-            Integrator::Bdf2(i) => i.begin(p, recording),
+            Integrator::Bdf(i) => i.begin(p, recording),
         }
     }
 
@@ -78,14 +81,14 @@ impl Integrator {
             Integrator::Euler(i) => i.finish(p, dt),
             Integrator::Rk4(i) => i.finish(p, dt),
             Integrator::LinearlyImplicit(i) => i.finish(p, dt),
-            Integrator::Rosenbrock2(i) => i.finish(p, dt, None),
-            Integrator::Bdf2(i) => i.finish(p, dt),
+            Integrator::Rosenbrock2(i) => i.finish(p, dt),
+            Integrator::Bdf(i) => i.finish(p, dt),
         }
     }
 
     /// Forgets any multistep history (the next step starts the method afresh).
     pub(crate) fn restart(&mut self) {
-        if let Integrator::Bdf2(i) = self {
+        if let Integrator::Bdf(i) = self {
             i.restart();
         }
     }

@@ -10,44 +10,13 @@
 
 use super::super::arm::ArmControl;
 use super::super::forward::Stage;
-use super::w_stage::{per_arm, WStage};
+use super::w_stage::WStage;
 use super::{integrate_reduced, integrate_reduced_in_place, Parts};
 use crate::dynamics::cholesky::{ltdl_in_place, ltdl_solve_in_place};
 use crate::dynamics::reduced_dynamics_on_kinematics;
 use crate::model::Joint;
 use crate::sim::SimError;
 use nalgebra::DMatrix;
-
-/// What a step leaves for a following BDF2 step: the last configuration increment (tangent at
-/// the current state), the previous velocities and internal states; whether they are valid.
-pub(crate) struct History {
-    /// Robot configuration increment of the last step (tangent).
-    pub(crate) dq_prev: Vec<f64>,
-    /// Robot velocity before the last step.
-    pub(crate) v_prev: Vec<f64>,
-    /// Target configuration increment of the last step (tangent) [rad, m].
-    pub(crate) dqt_prev: [f64; 6],
-    /// Target velocity before the last step [rad/s, m/s].
-    pub(crate) vt_prev: [f64; 6],
-    /// Per arm: internal states before the last step.
-    pub(crate) x_prev: Vec<Vec<f64>>,
-    /// Whether the history is valid.
-    pub(crate) valid: bool,
-}
-
-impl History {
-    /// An invalid history for `nv` reduced DOFs and the arms' internal states.
-    pub(crate) fn new(nv: usize, arms: &[ArmControl]) -> Self {
-        History {
-            dq_prev: vec![0.0; nv],
-            v_prev: vec![0.0; nv],
-            dqt_prev: [0.0; 6],
-            vt_prev: [0.0; 6],
-            x_prev: per_arm(arms),
-            valid: false,
-        }
-    }
-}
 
 /// ROS2's stage state, stage vectors and W-stage.
 pub(crate) struct Rosenbrock2 {
@@ -94,8 +63,8 @@ impl Rosenbrock2 {
         Ok(())
     }
 
-    /// The rest of the step of length `h` [s]; leaves the history for BDF2 in `history`.
-    pub(crate) fn finish(&mut self, p: &mut Parts, h: f64, history: Option<&mut History>) -> Result<(), SimError> {
+    /// The rest of the step of length `h` [s].
+    pub(crate) fn finish(&mut self, p: &mut Parts, h: f64) -> Result<(), SimError> {
         const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
         let t = p.plant.t;
         let gh = GAMMA * h;
@@ -199,34 +168,18 @@ impl Rosenbrock2 {
         self.kvt[1] = p.fwd.target_acceleration(&self.xqt, &self.xvt, &f_target2);
         // ---- combine: y_n+1 = y_n + h (3/2 k1 + 1/2 k2); Heun's for the explicit parts
         let s = &mut *p.plant;
-        let mut history = history;
         for d in 0..nv {
             self.scratch_nv[d] = h * (1.5 * self.kv[1][d] + 0.5 * self.kv[3][d]);
-            if let Some(hist) = history.as_deref_mut() {
-                hist.v_prev[d] = s.v[d];
-            }
             s.v[d] += h * (1.5 * self.kv[0][d] + 0.5 * self.kv[2][d]);
         }
         integrate_reduced_in_place(&mut s.q, &self.scratch_nv);
         for k in 0..6 {
             step[k] = 0.5 * h * (s.vt[k] + self.xvt[k]);
-            if let Some(hist) = history.as_deref_mut() {
-                hist.vt_prev[k] = s.vt[k];
-            }
             s.vt[k] += 0.5 * h * (self.kvt[0][k] + self.kvt[1][k]);
         }
         let qt0 = s.qt;
         Joint::Free.integrate(&qt0, &step, &mut s.qt);
-        // history for a following BDF2 step
-        if let Some(hist) = history.as_deref_mut() {
-            hist.dq_prev.copy_from_slice(&self.scratch_nv);
-            hist.dqt_prev = step;
-            hist.valid = true;
-        }
         for (a, arm) in p.fwd.ctl.arms.iter_mut().enumerate() {
-            if let Some(hist) = history.as_deref_mut() {
-                hist.x_prev[a].copy_from_slice(&self.w.x_start[a]);
-            }
             let x = &mut self.w.scratch[a];
             for k in 0..x.len() {
                 x[k] = self.w.x_start[a][k] + h * (1.5 * self.w.rate1[a][k] + 0.5 * self.w.rate2[a][k]);

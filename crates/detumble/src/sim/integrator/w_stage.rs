@@ -1,6 +1,9 @@
-//! The W-methods' shared linear stage (ROS2 and BDF2): the controllers' feedback slopes as
+//! The W-methods' shared linear stage (ROS2 and the BDFs): the controllers' feedback slopes as
 //! the approximate Jacobian, `W = M + c D + c^2 (K + b_z + c a_z)` factored, and one stage
-//! solve with the integral states' correction.
+//! solve with the integral states' correction. `K` and `D` are diagonal, except on the arms
+//! whose controller feeds back through the arm's inertia (computed torque), where they are
+//! the blocks `K_ij = sqrt(K_p,i K_p,j) M_ij`, `D_ij = sqrt(K_d,i K_d,j) M_ij`: exact for
+//! equal gains on the arm's DOFs, symmetric positive semi-definite always.
 
 use super::super::arm::ArmControl;
 use super::super::SimError;
@@ -8,6 +11,10 @@ use crate::dynamics::cholesky::{ltdl_in_place, ltdl_solve_in_place};
 use crate::model::DofTree;
 use crate::robot::dual_arm::ArmIndices;
 use nalgebra::DMatrix;
+
+/// An arm whose feedback goes through its inertia: its reduced DOFs and `(sqrt(K_p),
+/// sqrt(K_d))` of each [1/s, 1/s^0.5].
+type InertiaBlock = ([usize; 8], [(f64, f64); 8]);
 
 /// Slopes, the factored `W` and the arms' internal states at the step start with their rates.
 pub(crate) struct WStage {
@@ -22,6 +29,11 @@ pub(crate) struct WStage {
     c_w: f64,
     /// Steps since `m_w` was computed.
     pub(crate) m_age: usize,
+    /// Per arm: the DOFs and `(sqrt(K_p), sqrt(K_d))` of each if its feedback goes through the
+    /// arm's inertia (else `None`).
+    blocks: Vec<Option<InertiaBlock>>,
+    /// The blocks in the factor.
+    blocks_w: Vec<Option<InertiaBlock>>,
     /// Per DOF: `K = dQ/de` [N m/rad; N/m].
     slope_k: Vec<f64>,
     /// Per DOF: `D = dQ/de_dot` [N m s/rad; N s/m].
@@ -58,6 +70,8 @@ impl WStage {
             diag_w: vec![0.0; nv],
             c_w: f64::NAN,
             m_age: 0,
+            blocks: vec![None; arms.len()],
+            blocks_w: vec![None; arms.len()],
             slope_k: vec![0.0; nv],
             slope_d: vec![0.0; nv],
             slope_za: vec![0.0; nv],
@@ -92,6 +106,20 @@ impl WStage {
                     self.z_index[d] = Some((a, 3 + iz));
                 }
             }
+            // feedback through the arm's inertia: the block replaces the diagonal (a DOF
+            // whose command is clipped has no feedback: its slope is 0)
+            self.blocks[a] = None;
+            if (0..8).all(|k| arm.controller.inertia_feedback(k).is_some()) {
+                let gains = std::array::from_fn(|k| match arm.controller.inertia_feedback(k) {
+                    Some((kp, kd)) if arm.slope_edot[k] != 0.0 => (kp.sqrt(), kd.sqrt()),
+                    _ => (0.0, 0.0),
+                });
+                for d in idx.dofs {
+                    self.slope_k[d] = 0.0;
+                    self.slope_d[d] = 0.0;
+                }
+                self.blocks[a] = Some((idx.dofs, gains));
+            }
             arm.internal_state(&mut self.x_start[a]);
             arm.internal_rate(&mut self.rate1[a]);
         }
@@ -118,6 +146,16 @@ impl WStage {
             self.diag_w[d] = self.diag_term(d, c);
             self.w_factor[(d, d)] += self.diag_w[d];
         }
+        for (dofs, g) in self.blocks.iter().flatten() {
+            for i in 0..8 {
+                for j in 0..8 {
+                    let (di, dj) = (dofs[i], dofs[j]);
+                    let w = c * g[i].1 * g[j].1 + c * c * g[i].0 * g[j].0;
+                    self.w_factor[(di, dj)] += w * self.m_w[(di, dj)];
+                }
+            }
+        }
+        self.blocks_w.clone_from_slice(&self.blocks);
         self.c_w = c;
         ltdl_in_place(&mut self.w_factor, tree).map_err(|source| {
             self.c_w = f64::NAN;
@@ -129,6 +167,7 @@ impl WStage {
     /// (relative to that diagonal entry of `W`) of the present slopes'.
     pub(crate) fn fits(&self, c: f64, tol: f64) -> bool {
         self.c_w == c
+            && self.blocks_w == self.blocks
             && (0..self.diag_w.len()).all(|d| {
                 let now = self.diag_term(d, c);
                 (now - self.diag_w[d]).abs() <= tol * (self.m_w[(d, d)] + self.diag_w[d]).abs()
@@ -143,6 +182,15 @@ impl WStage {
         let nv = kv.len();
         for d in 0..nv {
             kv[d] = kv[d] - c * (self.slope_k[d] + c * self.slope_za[d]) * kq[d] - c * self.z_rhs[d];
+        }
+        for (dofs, g) in self.blocks_w.iter().flatten() {
+            for i in 0..8 {
+                let mut s = 0.0;
+                for j in 0..8 {
+                    s += g[i].0 * g[j].0 * self.m_w[(dofs[i], dofs[j])] * kq[dofs[j]];
+                }
+                kv[dofs[i]] -= c * s;
+            }
         }
         ltdl_solve_in_place(&self.w_factor, tree, kv);
         for d in 0..nv {
