@@ -38,6 +38,19 @@ const BETA: [f64; 3] = [2.0 / 3.0, 6.0 / 11.0, 12.0 / 25.0];
 /// The extrapolation to `t_n+1` through `y_n .. y_n+1-m`: weight of `y_n-j`, j = 0..m-1.
 const GAMMA: [[f64; MAX_ORDER]; 3] = [[2.0, -1.0, 0.0, 0.0], [3.0, -3.0, 1.0, 0.0], [4.0, -6.0, 4.0, -1.0]];
 
+/// `out = w[0] y0 + sum_j w[j] past(j)`, j = 1..m-1, element by element and in that order
+/// (`y0` `None`: zero).
+fn combine<'a>(out: &mut [f64], w: &[f64; MAX_ORDER], m: usize, y0: Option<&[f64]>, past: impl Fn(usize) -> &'a [f64]) {
+    let n = out.len();
+    match y0 {
+        Some(y) => out.iter_mut().zip(&y[..n]).for_each(|(o, y)| *o = w[0] * y),
+        None => out.fill(0.0),
+    }
+    for j in 1..m {
+        out.iter_mut().zip(&past(j)[..n]).for_each(|(o, y)| *o += w[j] * y);
+    }
+}
+
 /// One state of the history.
 struct Past {
     /// Robot reduced configuration.
@@ -194,15 +207,9 @@ impl Bdf {
             Joint::Free.difference(&now.qt, &self.past[j - 1].qt, &mut self.ut[j - 1]);
         }
         // ---- the extrapolated state y^ at t + h
-        for d in 0..nv {
-            let (mut uh, mut vh) = (0.0, gamma[0] * now.v[d]);
-            for j in 1..m {
-                uh += gamma[j] * self.u[j - 1][d];
-                vh += gamma[j] * self.past[j - 1].v[d];
-            }
-            self.u_hat[d] = uh;
-            r.xv[d] = vh;
-        }
+        let past = &self.past;
+        combine(&mut self.u_hat, gamma, m, None, |j| &self.u[j - 1]);
+        combine(&mut r.xv, gamma, m, Some(&now.v), |j| &past[j - 1].v);
         integrate_reduced(&now.q, &self.u_hat, &mut r.xq);
         let mut ut_hat = [0.0; 6];
         for k in 0..6 {
@@ -216,13 +223,7 @@ impl Bdf {
         Joint::Free.integrate(&now.qt, &ut_hat, &mut r.xqt);
         for (a, arm) in p.fwd.ctl.arms.iter_mut().enumerate() {
             let xe = &mut r.w.scratch[a];
-            for k in 0..xe.len() {
-                let mut x = gamma[0] * now.x[a][k];
-                for j in 1..m {
-                    x += gamma[j] * self.past[j - 1].x[a][k];
-                }
-                xe[k] = x;
-            }
+            combine(xe, gamma, m, Some(&now.x[a]), |j| &past[j - 1].x[a]);
             arm.set_internal_state(xe);
         }
         let stage = Stage { q: &r.xq, v: &r.xv, qt: &r.xqt, vt: &r.xvt };
@@ -238,13 +239,8 @@ impl Bdf {
             let wk = &mut *p.fwd.work;
             // the right-hand side with one RNEA and no mass matrix:
             // c (tau - M_r w - h_r) = c (tau - h_r) - M_r rho_v, w = rho_v / c
-            for d in 0..nv {
-                let mut rho = w[0] * now.v[d];
-                for j in 1..m {
-                    rho += w[j] * self.past[j - 1].v[d];
-                }
-                r.scratch_nv[d] = rho / c;
-            }
+            combine(&mut r.scratch_nv, &w, m, Some(&now.v), |j| &past[j - 1].v);
+            r.scratch_nv.iter_mut().for_each(|x| *x /= c);
             reduced_inverse_dynamics_on_kinematics(
                 model,
                 &mut wk.rdata,
@@ -266,17 +262,14 @@ impl Bdf {
             r.w.m_age += 1;
             // D = y_n+1 - y^: r_q = -rho_q + c v^ in kv[1], M r_v = -M rho_v + c (tau - h) in
             // kv[0], r_z = -rho_z + c z_dot^
+            combine(&mut r.kv[1], &w, m, None, |j| &self.u[j - 1]);
             for d in 0..nv {
-                let mut rho = 0.0;
-                for j in 1..m {
-                    rho += w[j] * self.u[j - 1][d];
-                }
-                r.kv[1][d] = -rho + c * r.xv[d];
+                r.kv[1][d] = -r.kv[1][d] + c * r.xv[d];
                 r.kv[0][d] = c * (wk.tau[d] - r.kv[0][d]);
                 r.w.z_rhs[d] = r.w.z_index[d].map_or(0.0, |(a, k)| {
                     let mut rho = w[0] * now.x[a][k];
                     for j in 1..m {
-                        rho += w[j] * self.past[j - 1].x[a][k];
+                        rho += w[j] * past[j - 1].x[a][k];
                     }
                     -rho + c * r.w.rate1[a][k]
                 });
@@ -318,17 +311,18 @@ impl Bdf {
             }
         }
         for (a, arm) in p.fwd.ctl.arms.iter_mut().enumerate() {
-            let x = &mut r.w.scratch[a];
-            for k in 0..x.len() {
-                x[k] = if self.implicit[a][k] {
-                    r.w.rate2[a][k]
-                } else {
-                    let mut xn = -alpha[0] * now.x[a][k] + c * r.w.rate1[a][k];
-                    for j in 1..m {
-                        xn -= alpha[j] * self.past[j - 1].x[a][k];
-                    }
-                    xn
-                };
+            let (x, rate1) = (&mut r.w.scratch[a], &r.w.rate1[a]);
+            let n = x.len();
+            for (k, xk) in x.iter_mut().enumerate() {
+                *xk = -alpha[0] * now.x[a][k] + c * rate1[k];
+            }
+            for j in 1..m {
+                x.iter_mut().zip(&past[j - 1].x[a][..n]).for_each(|(xk, y)| *xk -= alpha[j] * y);
+            }
+            for (k, xk) in x.iter_mut().enumerate() {
+                if self.implicit[a][k] {
+                    *xk = r.w.rate2[a][k];
+                }
             }
             arm.set_internal_state(x);
         }
