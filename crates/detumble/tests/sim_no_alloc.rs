@@ -41,24 +41,25 @@ fn stepping_and_recording_allocate_nothing() {
         let mut sc = Scenario::default();
         sc.control.law = detumble::control::ControlLaw::default_for(kind);
         sc.control.following = following;
-        sc.duration = 11.0;
+        sc.duration = 30.0;
         sc.effector.schedule = [0.0, 2.0];
+        let steps_per_s = (1.0 / sc.dt).round() as usize;
         let mut sim = Simulation::new(sc).unwrap();
         // with the report's replay poses too (preallocated for the run like the columns)
-        let mut rec = Recorder::new(&sim).with_replay(&sim, 20.0);
+        let mut rec = Recorder::new(&sim).with_replay(&sim, 40.0);
         // warm up to contact: 6 s, then on to the next step with a tip touching (the tips
         // bounce under full following, whose bounce times move with the last bit of the
         // arithmetic: a 1e-9 change of the target's spin moves the first touch by 2 s)
-        for _ in 0..6000 {
+        for _ in 0..6 * steps_per_s {
             sim.step().unwrap();
         }
-        for _ in 0..4000 {
+        for _ in 0..20 * steps_per_s {
             if sim.records().iter().any(|r| r.in_contact) {
                 break;
             }
             sim.step().unwrap();
         }
-        assert!(sim.records().iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact within 10 s");
+        assert!(sim.records().iter().any(|r| r.in_contact), "{kind:?}/{following:?}: no contact within 26 s");
         let before = ALLOCS.load(Ordering::SeqCst);
         for k in 0..500 {
             if k % 10 == 0 {

@@ -256,3 +256,31 @@ fn bad_supervisor_fields_are_located_errors() {
         assert!(e.contains(field), "{set}: {e}");
     }
 }
+
+/// The four cases of `sweeps/robustness_spins.toml` that diverged at the 5 ms default step
+/// before rough grips were stepped finer (`docs/control.md` §7): a cube tumbling at about
+/// 20 deg/s strikes the hands, the supervisor releases it, and the impacts go on while the hands
+/// back off. Each must end released, the tips separated, not diverged. Measured at the commit
+/// of this test: releases at 2.29 s (non-tip contact), 2.60 s (normal force), 4.10 s and
+/// 5.64 s (non-tip contact); without the finer steps all four diverged (the first with a NaN
+/// configuration at 6.3 s).
+#[test]
+fn violent_releases_do_not_diverge_at_the_default_step() {
+    for omega in [
+        [-19.88617087320463, 3.8785798089139303, -8.26775348075318],
+        [-19.529278370291113, 9.102062522525866, 4.160375343357822],
+        [-0.43481699904160453, 19.887860760828364, 12.88271760728385],
+        [-3.84303259498785, -20.196668482859018, 9.050458047851732],
+    ] {
+        let w = format!("target.omega_deg=[{}, {}, {}]", omega[0], omega[1], omega[2]);
+        let sc = Scenario::builtin("sim2_ppasmc", &["duration=60", "stop_omega_deg=1.0", w.as_str()]).unwrap();
+        assert_eq!(sc.dt, Scenario::default().dt);
+        let mut sim = Simulation::new(sc).unwrap();
+        let mut rec = Recorder::new(&sim);
+        let stop = sim.run(&mut rec, |_| {});
+        match stop {
+            Ok(StopReason::Released { separated, .. }) => assert!(separated, "{omega:?}: {stop:?}"),
+            other => panic!("{omega:?}: expected a release, got {other:?}"),
+        }
+    }
+}

@@ -490,6 +490,12 @@ impl super::Simulation {
 
     /// Evaluates the supervisor after a step; on a trigger, fixes the release motion.
     pub(crate) fn supervise(&mut self) {
+        // a rough grip (a non-tip shape touching, or a release under way) caps the order of
+        // the multistep integrators at 2
+        let n_tips = self.setup.contact.tips.len();
+        let rough = !matches!(self.supervisor.phase(), Phase::Watching)
+            || self.contacts.records[n_tips..].iter().any(|r| r.in_contact);
+        self.integrator.set_rough(rough);
         if !self.supervisor.params.enabled {
             return;
         }

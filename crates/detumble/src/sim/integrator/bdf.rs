@@ -98,7 +98,12 @@ pub(crate) struct Bdf {
     clamp_counts: [u64; 2],
     /// Steps between fresh mass matrices in `W`.
     refresh: usize,
+    /// Whether the grip is rough now (see [`Bdf::set_rough`]).
+    rough: bool,
 }
+
+/// ROS2 steps a step is split into while the grip is rough.
+const ROUGH_SUBSTEPS: usize = 2;
 
 /// Relative change of a slope term on `W`'s diagonal that makes a new factor.
 const SLOPE_TOL: f64 = 0.1;
@@ -122,7 +127,15 @@ impl Bdf {
             observed: false,
             clamp_counts: [0; 2],
             refresh: refresh.max(1),
+            rough: false,
         }
+    }
+
+    /// While `rough` (a non-tip shape touching, the supervisor releasing), each step is taken
+    /// as [`ROUGH_SUBSTEPS`] ROS2 steps: in those impacts runs diverged at 5 ms that 1 ms holds
+    /// (`docs/control.md` §7). The history stays on the step's grid.
+    pub(crate) fn set_rough(&mut self, rough: bool) {
+        self.rough = rough;
     }
 
     /// Forgets the history.
@@ -160,7 +173,19 @@ impl Bdf {
                 arm.internal_state(&mut now.x[a]);
             }
         }
-        if self.starting {
+        if self.rough {
+            // the step as ROS2 steps of h / ROUGH_SUBSTEPS; the first starts from the
+            // evaluation `begin` made, if it made one
+            let (t0, hs) = (p.plant.t, h / ROUGH_SUBSTEPS as f64);
+            for i in 0..ROUGH_SUBSTEPS {
+                if i > 0 || !(self.starting || self.observed) {
+                    self.ros.begin(p)?;
+                }
+                self.ros.finish(p, hs)?;
+                p.plant.t = t0 + (i + 1) as f64 * hs;
+            }
+            p.plant.t = t0;
+        } else if self.starting {
             self.ros.finish(p, h)?;
         } else {
             if self.observed {

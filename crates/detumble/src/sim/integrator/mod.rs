@@ -86,6 +86,13 @@ impl Integrator {
         }
     }
 
+    /// Caps a multistep method's order at 2 while `rough` (BDF3, BDF4; the others ignore it).
+    pub(crate) fn set_rough(&mut self, rough: bool) {
+        if let Integrator::Bdf(i) = self {
+            i.set_rough(rough);
+        }
+    }
+
     /// Forgets any multistep history (the next step starts the method afresh).
     pub(crate) fn restart(&mut self) {
         if let Integrator::Bdf(i) = self {
