@@ -233,8 +233,9 @@ fn the_default_npz_thins_to_its_period_and_bad_periods_are_refused() {
 
 /// The recorder reads the momentum from the kinematics the record point leaves in the
 /// simulation's workspaces; a `MomentumProbe` recomputes it from the state on workspaces of its
-/// own. At every record of a run with contact, under the default BDF2 (whose record point is an
-/// extra evaluation) and ROS2, both must give the same totals bit for bit.
+/// own. At every record of a run with contact, under the default BDF3 and under BDF2 (whose
+/// record points are an extra evaluation) and ROS2, each at its own default step, both must
+/// give the same totals bit for bit.
 #[test]
 fn recorded_momentum_is_the_probes_at_every_record() {
     use detumble::sim::audit::MomentumProbe;
@@ -260,8 +261,9 @@ fn recorded_momentum_is_the_probes_at_every_record() {
             self.checked += 1;
         }
     }
-    for integrator in [IntegratorKind::Bdf2, IntegratorKind::Rosenbrock2] {
+    for integrator in [IntegratorKind::Bdf3, IntegratorKind::Bdf2, IntegratorKind::Rosenbrock2] {
         let mut sc = Scenario { duration: 1.5, integrator, ..Default::default() };
+        sc.dt = integrator.default_dt(sc.control.dt);
         sc.effector.schedule = [0.0, 0.5];
         let mut sim = Simulation::new(sc).unwrap();
         let mut both = Both { rec: Recorder::new(&sim), probe: MomentumProbe::new(&sim), checked: 0 };
