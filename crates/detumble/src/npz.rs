@@ -62,18 +62,56 @@ pub fn to_bytes(columns: &[(&str, Column)], level: u8, what: &Path) -> Result<Ve
 /// [`to_bytes`] of every `every`-th row (the first included), thinned one column at a time
 /// (no copy of the whole table).
 pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what: &Path) -> Result<Vec<u8>> {
-    let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
     let mut out = Vec::new();
     let mut central = Vec::new();
-    for (name, col) in columns {
+    // one member: (method, crc, uncompressed size, data)
+    let member = |col: &Column| {
         let npy = col.npy_every(every);
         let crc = crc32fast::hash(&npy);
-        let (method, data) =
-            if level == 0 { (0u16, npy.clone()) } else { (8u16, miniz_oxide::deflate::compress_to_vec(&npy, level)) };
+        let n = npy.len();
+        if level == 0 {
+            (0u16, crc, n, npy)
+        } else {
+            (8u16, crc, n, miniz_oxide::deflate::compress_to_vec(&npy, level))
+        }
+    };
+    // two members at a time, the second on a scoped thread (deflate is most of the time;
+    // at most two columns are held beside the archive)
+    let mut members = Vec::with_capacity(2);
+    for pair in columns.chunks(2) {
+        members.clear();
+        std::thread::scope(|scope| {
+            let second = pair.get(1).map(|(_, col)| scope.spawn(|| member(col)));
+            members.push(member(&pair[0].1));
+            if let Some(h) = second {
+                members.push(h.join().expect("deflate thread"));
+            }
+        });
+        for ((name, _), (method, crc, usize_, data)) in pair.iter().zip(members.drain(..)) {
+            append_member(&mut out, &mut central, name, method, crc, usize_, &data, what)?;
+        }
+    }
+    finish_archive(out, central, columns.len(), what)
+}
+
+/// Appends one member (local header and data to `out`, its directory entry to `central`).
+#[allow(clippy::too_many_arguments)]
+fn append_member(
+    out: &mut Vec<u8>,
+    central: &mut Vec<u8>,
+    name: &str,
+    method: u16,
+    crc: u32,
+    usize_: usize,
+    data: &[u8],
+    what: &Path,
+) -> Result<()> {
+    let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
+    {
         let file = format!("{name}.npy");
         let offset = u32::try_from(out.len()).map_err(|_| too_big())?;
         let csize = u32::try_from(data.len()).map_err(|_| too_big())?;
-        let usize_ = u32::try_from(npy.len()).map_err(|_| too_big())?;
+        let usize_ = u32::try_from(usize_).map_err(|_| too_big())?;
         // local file header
         out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
         for v in [20u16, 0, method, 0, DOS_DATE] {
@@ -85,7 +123,7 @@ pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what:
         out.extend_from_slice(&(file.len() as u16).to_le_bytes());
         out.extend_from_slice(&0u16.to_le_bytes());
         out.extend_from_slice(file.as_bytes());
-        out.extend_from_slice(&data);
+        out.extend_from_slice(data);
         // its central directory entry
         central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
         for v in [20u16, 20, 0, method, 0, DOS_DATE] {
@@ -101,7 +139,13 @@ pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what:
         central.extend_from_slice(&offset.to_le_bytes());
         central.extend_from_slice(file.as_bytes());
     }
-    let n = u16::try_from(columns.len()).map_err(|_| io_error(what, "over 65535 columns"))?;
+    Ok(())
+}
+
+/// Appends the central directory and its end record to the members in `out`.
+fn finish_archive(mut out: Vec<u8>, central: Vec<u8>, n_columns: usize, what: &Path) -> Result<Vec<u8>> {
+    let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
+    let n = u16::try_from(n_columns).map_err(|_| io_error(what, "over 65535 columns"))?;
     let cd_offset = u32::try_from(out.len()).map_err(|_| too_big())?;
     let cd_size = central.len() as u32;
     out.extend_from_slice(&central);
