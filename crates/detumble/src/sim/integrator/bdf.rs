@@ -138,9 +138,11 @@ impl Bdf {
         self.rough = rough;
     }
 
-    /// Forgets the history.
+    /// Forgets the history, and the rough grip until the next [`Bdf::set_rough`] (as in a
+    /// new simulation, so that a restored state runs on alike in both).
     pub(crate) fn restart(&mut self) {
         self.depth = 0;
+        self.rough = false;
     }
 
     /// A ROS2 step's first stage, or, for a recorded BDF step, the closed loop at the state
