@@ -64,81 +64,76 @@ pub fn to_bytes(columns: &[(&str, Column)], level: u8, what: &Path) -> Result<Ve
 pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what: &Path) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     let mut central = Vec::new();
-    // one member: (method, crc, uncompressed size, data)
     let member = |col: &Column| {
         let npy = col.npy_every(every);
-        let crc = crc32fast::hash(&npy);
-        let n = npy.len();
+        let (crc, size) = (crc32fast::hash(&npy), npy.len());
         if level == 0 {
-            (0u16, crc, n, npy)
+            Member { method: 0, crc, size, data: npy }
         } else {
-            (8u16, crc, n, miniz_oxide::deflate::compress_to_vec(&npy, level))
+            Member { method: 8, crc, size, data: miniz_oxide::deflate::compress_to_vec(&npy, level) }
         }
     };
     // two members at a time, the second on a scoped thread (deflate is most of the time;
     // at most two columns are held beside the archive)
-    let mut members = Vec::with_capacity(2);
     for pair in columns.chunks(2) {
-        members.clear();
-        std::thread::scope(|scope| {
+        let (first, second) = std::thread::scope(|scope| {
             let second = pair.get(1).map(|(_, col)| scope.spawn(|| member(col)));
-            members.push(member(&pair[0].1));
-            if let Some(h) = second {
-                members.push(h.join().expect("deflate thread"));
-            }
+            (member(&pair[0].1), second.map(|h| h.join().expect("deflate thread")))
         });
-        for ((name, _), (method, crc, usize_, data)) in pair.iter().zip(members.drain(..)) {
-            append_member(&mut out, &mut central, name, method, crc, usize_, &data, what)?;
+        for ((name, _), m) in pair.iter().zip([Some(first), second].into_iter().flatten()) {
+            append_member(&mut out, &mut central, name, &m, what)?;
         }
     }
     finish_archive(out, central, columns.len(), what)
 }
 
-/// Appends one member (local header and data to `out`, its directory entry to `central`).
-#[allow(clippy::too_many_arguments)]
-fn append_member(
-    out: &mut Vec<u8>,
-    central: &mut Vec<u8>,
-    name: &str,
+/// One archive member before its headers.
+struct Member {
+    /// Zip compression method (0 stored, 8 deflated).
     method: u16,
+    /// CRC-32 of the uncompressed bytes.
     crc: u32,
-    usize_: usize,
-    data: &[u8],
-    what: &Path,
-) -> Result<()> {
+    /// Uncompressed size [bytes].
+    size: usize,
+    /// The bytes as stored.
+    data: Vec<u8>,
+}
+
+/// Appends member `name.npy` (local header and data to `out`, its directory entry to
+/// `central`); `what` names the archive in errors.
+fn append_member(out: &mut Vec<u8>, central: &mut Vec<u8>, name: &str, m: &Member, what: &Path) -> Result<()> {
     let too_big = || io_error(what, "a column is over 4 GiB (zip64 is not written)");
-    {
-        let file = format!("{name}.npy");
-        let offset = u32::try_from(out.len()).map_err(|_| too_big())?;
-        let csize = u32::try_from(data.len()).map_err(|_| too_big())?;
-        let usize_ = u32::try_from(usize_).map_err(|_| too_big())?;
-        // local file header
-        out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
-        for v in [20u16, 0, method, 0, DOS_DATE] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-        for v in [crc, csize, usize_] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-        out.extend_from_slice(&(file.len() as u16).to_le_bytes());
-        out.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(file.as_bytes());
-        out.extend_from_slice(data);
-        // its central directory entry
-        central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
-        for v in [20u16, 20, 0, method, 0, DOS_DATE] {
-            central.extend_from_slice(&v.to_le_bytes());
-        }
-        for v in [crc, csize, usize_] {
-            central.extend_from_slice(&v.to_le_bytes());
-        }
-        for v in [file.len() as u16, 0, 0, 0, 0] {
-            central.extend_from_slice(&v.to_le_bytes());
-        }
-        central.extend_from_slice(&0u32.to_le_bytes());
-        central.extend_from_slice(&offset.to_le_bytes());
-        central.extend_from_slice(file.as_bytes());
+    let Member { method, crc, .. } = *m;
+    let file = format!("{name}.npy");
+    let offset = u32::try_from(out.len()).map_err(|_| too_big())?;
+    let csize = u32::try_from(m.data.len()).map_err(|_| too_big())?;
+    let usize_ = u32::try_from(m.size).map_err(|_| too_big())?;
+    // local file header
+    out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
+    for v in [20u16, 0, method, 0, DOS_DATE] {
+        out.extend_from_slice(&v.to_le_bytes());
     }
+    for v in [crc, csize, usize_] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out.extend_from_slice(&(file.len() as u16).to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(file.as_bytes());
+    out.extend_from_slice(&m.data);
+    // its central directory entry
+    central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
+    for v in [20u16, 20, 0, method, 0, DOS_DATE] {
+        central.extend_from_slice(&v.to_le_bytes());
+    }
+    for v in [crc, csize, usize_] {
+        central.extend_from_slice(&v.to_le_bytes());
+    }
+    for v in [file.len() as u16, 0, 0, 0, 0] {
+        central.extend_from_slice(&v.to_le_bytes());
+    }
+    central.extend_from_slice(&0u32.to_le_bytes());
+    central.extend_from_slice(&offset.to_le_bytes());
+    central.extend_from_slice(file.as_bytes());
     Ok(())
 }
 

@@ -490,8 +490,8 @@ impl super::Simulation {
 
     /// Evaluates the supervisor after a step; on a trigger, fixes the release motion.
     pub(crate) fn supervise(&mut self) {
-        // a rough grip (a non-tip shape touching, or a release under way) caps the order of
-        // the multistep integrators at 2
+        // a rough grip (a non-tip shape touching, or a release under way) is stepped finer by
+        // the multistep integrators (`Bdf::set_rough`)
         let n_tips = self.setup.contact.tips.len();
         let rough = !matches!(self.supervisor.phase(), Phase::Watching)
             || self.contacts.records[n_tips..].iter().any(|r| r.in_contact);

@@ -88,8 +88,6 @@ pub(crate) struct Bdf {
     ut: [[f64; 6]; MAX_ORDER - 1],
     /// The extrapolated robot configuration as a tangent offset at `y_n`.
     u_hat: Vec<f64>,
-    /// Per arm: which internal states are in the implicit part.
-    implicit: Vec<Vec<bool>>,
     /// Whether the current step is a ROS2 step.
     starting: bool,
     /// Whether the current BDF step evaluated its start for the record.
@@ -122,7 +120,6 @@ impl Bdf {
             u: (1..order).map(|_| vec![0.0; nv]).collect(),
             ut: [[0.0; 6]; MAX_ORDER - 1],
             u_hat: vec![0.0; nv],
-            implicit: arms.iter().map(|a| vec![false; a.internal_len()]).collect(),
             starting: true,
             observed: false,
             clamp_counts: [0; 2],
@@ -145,12 +142,13 @@ impl Bdf {
         self.rough = false;
     }
 
-    /// A ROS2 step's first stage, or, for a recorded BDF step, the closed loop at the state
-    /// itself for the record (changing no state: the clamp counters are restored in `finish`).
+    /// A ROS2 step's first stage (at a start, and for the first of a rough step's ROS2
+    /// steps), or, for a recorded BDF step, the closed loop at the state itself for the record
+    /// (changing no state: the clamp counters are restored in `finish`).
     pub(crate) fn begin(&mut self, p: &mut Parts, recording: bool) -> Result<(), SimError> {
         self.starting = self.depth == 0;
         self.observed = false;
-        if self.starting {
+        if self.starting || self.rough {
             return self.ros.begin(p);
         }
         if recording {
@@ -176,11 +174,11 @@ impl Bdf {
             }
         }
         if self.rough {
-            // the step as ROS2 steps of h / ROUGH_SUBSTEPS; the first starts from the
-            // evaluation `begin` made, if it made one
+            // the step as ROS2 steps of h / ROUGH_SUBSTEPS; `begin` made the first one's
+            // first stage
             let (t0, hs) = (p.plant.t, h / ROUGH_SUBSTEPS as f64);
             for i in 0..ROUGH_SUBSTEPS {
-                if i > 0 || !(self.starting || self.observed) {
+                if i > 0 {
                     self.ros.begin(p)?;
                 }
                 self.ros.finish(p, hs)?;
@@ -330,27 +328,21 @@ impl Bdf {
         Joint::Free.integrate(&now.qt, &ut_new, &mut s.qt);
         // internal states: explicit BDF, except the integral states z in the implicit part,
         // z_n+1 = z^ + D_z
-        self.implicit.iter_mut().for_each(|v| v.iter_mut().for_each(|b| *b = false));
-        for d in 0..nv {
-            if let Some((a, k)) = r.w.z_index[d] {
-                r.w.rate2[a][k] = r.w.x_start[a][k] + r.w.z_rhs[d];
-                self.implicit[a][k] = true;
-            }
-        }
-        for (a, arm) in p.fwd.ctl.arms.iter_mut().enumerate() {
-            let (x, rate1) = (&mut r.w.scratch[a], &r.w.rate1[a]);
-            let n = x.len();
+        for (a, x) in r.w.scratch.iter_mut().enumerate() {
+            let (rate1, n) = (&r.w.rate1[a], x.len());
             for (k, xk) in x.iter_mut().enumerate() {
                 *xk = -alpha[0] * now.x[a][k] + c * rate1[k];
             }
             for j in 1..m {
                 x.iter_mut().zip(&past[j - 1].x[a][..n]).for_each(|(xk, y)| *xk -= alpha[j] * y);
             }
-            for (k, xk) in x.iter_mut().enumerate() {
-                if self.implicit[a][k] {
-                    *xk = r.w.rate2[a][k];
-                }
+        }
+        for d in 0..nv {
+            if let Some((a, k)) = r.w.z_index[d] {
+                r.w.scratch[a][k] = r.w.x_start[a][k] + r.w.z_rhs[d];
             }
+        }
+        for (arm, x) in p.fwd.ctl.arms.iter_mut().zip(&r.w.scratch) {
             arm.set_internal_state(x);
         }
         Ok(())

@@ -50,7 +50,7 @@ pub(crate) struct WStage {
     pub(crate) x_start: Vec<Vec<f64>>,
     /// Per arm: their stage-1 rates.
     pub(crate) rate1: Vec<Vec<f64>>,
-    /// Per arm: their stage-2 rates (BDF2: the implicit integral states).
+    /// Per arm: their stage-2 rates (ROS2).
     pub(crate) rate2: Vec<Vec<f64>>,
     /// Per arm: scratch of the internal states' length.
     pub(crate) scratch: Vec<Vec<f64>>,
