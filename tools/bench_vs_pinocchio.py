@@ -47,6 +47,9 @@ CALLS = [
     ("fk", "forwardKinematics(q,v)", "forward_kinematics_qv", ["forwardKinematics(q,v)"], ["forwardKinematics(q,v)"]),
     ("rnea", "RNEA(q,v,a)", "rnea", ["rnea(q,v,a)"], ["rnea"]),
     ("crba", "CRBA(q)", "crba", ["crba(q) LOCAL", "crba(q) WORLD"], ["crba"]),
+    # Pinocchio's crba fills the upper triangle only (its documented contract); detumble's crba
+    # above also mirrors it, crba_upper does not: the like-for-like pair
+    ("crba_upper", "CRBA(q) upper triangle", "crba_upper", ["crba(q) LOCAL", "crba(q) WORLD"], ["crba"]),
     ("aba", "ABA(q,v,tau)", "aba", ["aba(q,v,tau) LOCAL", "aba(q,v,tau) WORLD"], ["aba"]),
     ("fd", "CRBA+Cholesky FD", "forward_dynamics_crba", ["FD chol: crba+nle+cholesky decompose+solve"],
      ["FD chol (4 py calls)"]),

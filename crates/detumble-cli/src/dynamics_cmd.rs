@@ -4,8 +4,8 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use detumble::configuration::{check_configuration, check_vector};
 use detumble::dynamics::{
-    aba, center_of_mass, forward_dynamics_crba, forward_kinematics, kinetic_energy, momentum, reduced_forward_dynamics,
-    Data,
+    aba, center_of_mass, fill_lower_triangle, forward_dynamics_crba, forward_kinematics, kinetic_energy, momentum,
+    reduced_forward_dynamics, Data,
 };
 use detumble::model::random::{random_tree, TreeOptions};
 use detumble::model::urdf::{load_urdf, to_urdf, RootJoint};
@@ -163,6 +163,7 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
             .with_context(|| field("q"))?
             .as_slice()
             .to_vec();
+        fill_lower_triangle(&model, &mut data);
         let mass_matrix = rows(&data.mass_matrix);
         let bias = data.bias.as_slice().to_vec();
         let ddq_aba = aba(&model, &mut data, &q, &v, &tau, None).as_slice().to_vec();

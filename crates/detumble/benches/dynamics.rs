@@ -8,7 +8,7 @@
 //!
 //! Run: `cargo bench -p detumble --bench dynamics` (about 1 s per benchmark).
 
-use detumble::dynamics::{aba, crba, forward_dynamics_crba, forward_kinematics, rnea, Data};
+use detumble::dynamics::{aba, crba, crba_upper, forward_dynamics_crba, forward_kinematics, rnea, Data};
 use detumble::model::random::{random_configuration, random_vector, Rng};
 use detumble::model::urdf::{parse_urdf, RootJoint};
 use detumble::Model;
@@ -79,6 +79,12 @@ fn rnea_qva(bencher: Bencher) {
 #[divan::bench(sample_count = SAMPLES, sample_size = NS as u32)]
 fn crba_q(bencher: Bencher) {
     run(bencher, |s, d, i| crba(&s.model, d, &s.q[i])[(0, 0)]);
+}
+
+/// The upper triangle only (Pinocchio's `crba` contract).
+#[divan::bench(sample_count = SAMPLES, sample_size = NS as u32)]
+fn crba_upper_q(bencher: Bencher) {
+    run(bencher, |s, d, i| crba_upper(&s.model, d, &s.q[i])[(0, 0)]);
 }
 
 #[divan::bench(sample_count = SAMPLES, sample_size = NS as u32)]

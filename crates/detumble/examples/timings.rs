@@ -14,9 +14,10 @@
 //!
 //! Default URDF: `models/dual_arm.urdf` (free base). Output: one JSON object per line (a
 //! `"model"` line, one `"call"` line per algorithm, a `"check"` line), or an aligned table with
-//! `--table`. Names: `forward_kinematics_qv`, `rnea`, `crba`, `aba`, `forward_dynamics_crba`.
+//! `--table`. Names: `forward_kinematics_qv`, `rnea`, `crba`, `crba_upper`, `aba`,
+//! `forward_dynamics_crba`.
 
-use detumble::dynamics::{aba, crba, forward_dynamics_crba, forward_kinematics, rnea, Data};
+use detumble::dynamics::{aba, crba, crba_upper, forward_dynamics_crba, forward_kinematics, rnea, Data};
 use detumble::model::random::{random_configuration, random_vector, Rng};
 use detumble::model::urdf::{parse_urdf, RootJoint};
 use detumble::Model;
@@ -204,6 +205,7 @@ fn main() {
         ),
         ("rnea", Box::new(|d: &mut Data, i: usize| rnea(&model, d, &qs[i], &vs[i], &as_[i], None)[0])),
         ("crba", Box::new(|d: &mut Data, i: usize| crba(&model, d, &qs[i])[(0, 0)])),
+        ("crba_upper", Box::new(|d: &mut Data, i: usize| crba_upper(&model, d, &qs[i])[(0, 0)])),
         ("aba", Box::new(|d: &mut Data, i: usize| aba(&model, d, &qs[i], &vs[i], &taus[i], None)[0])),
         (
             "forward_dynamics_crba",

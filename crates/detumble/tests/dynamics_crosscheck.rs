@@ -117,3 +117,45 @@ fn rnea_on_kinematics_reuses_forward_kinematics_exactly() {
         assert!(full.iter().zip(split.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "{}", model.name());
     }
 }
+
+/// `crba_upper` writes `crba`'s upper triangle on the sparsity pattern (entries `(j, k)` with
+/// `j` equal to or an ancestor DOF of `k`) and nothing else: a sentinel in every other entry
+/// survives it, and `fill_lower_triangle` then mirrors the pattern so that the matrix is
+/// `crba`'s, bit for bit (the same products, only copied).
+#[test]
+fn the_upper_crba_is_the_full_ones_upper_triangle() {
+    use detumble::dynamics::{crba_upper, fill_lower_triangle};
+    let mut models = random_trees();
+    models.push(dual_arm());
+    for (k, model) in models.iter().enumerate() {
+        let mut rng = Rng::new(500 + k as u64);
+        let q = random_configuration(model, &mut rng);
+        let mut data = Data::new(model);
+        let full = crba(model, &mut data, &q).clone();
+        const SENTINEL: f64 = -7.25;
+        let mut upper = Data::new(model);
+        upper.mass_matrix.fill(SENTINEL);
+        crba_upper(model, &mut upper, &q);
+        let tree = model.dof_tree();
+        let n = model.nv();
+        let on_pattern = |j: usize, c: usize| j == c || tree.ancestors(c).contains(&j);
+        for c in 0..n {
+            for j in 0..n {
+                let got = upper.mass_matrix[(j, c)];
+                if j <= c && on_pattern(j, c) {
+                    assert_eq!(got, full[(j, c)], "model {k}: M({j}, {c})");
+                } else {
+                    assert_eq!(got, SENTINEL, "model {k}: M({j}, {c}) was written");
+                }
+            }
+        }
+        fill_lower_triangle(model, &mut upper);
+        for c in 0..n {
+            for j in 0..n {
+                let on = on_pattern(j, c) || on_pattern(c, j);
+                let want = if on { full[(j, c)] } else { SENTINEL };
+                assert_eq!(upper.mass_matrix[(j, c)], want, "model {k}: M({j}, {c}) after the fill");
+            }
+        }
+    }
+}

@@ -19,29 +19,43 @@ pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
     debug_assert_eq!(h.nrows(), n);
     let s = h.as_mut_slice();
     for k in (0..n).rev() {
-        let ck = k * n;
-        let hkk = s[k + ck];
+        // column k, and the columns of its ancestors (all before it)
+        let (lo, hi) = s.split_at_mut(k * n);
+        let col_k = &mut hi[..n];
+        let hkk = col_k[k];
         if hkk.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::NotPositiveDefinite { what: "mass matrix", index: k, pivot: hkk });
         }
-        for &i in tree.ancestors(k) {
-            // H(k, i) lives at (i, k); update row i on its own ancestors j: H(i, j) at (j, i)
-            // (the ancestors of i are those of k beyond i, walked as runs of consecutive DOFs;
-            // their entries of column k are still H's, overwritten only at their own turn)
-            let (lo, hi) = s.split_at_mut(ck);
-            let (col_i, col_k) = (&mut lo[i * n..(i + 1) * n], &mut hi[..n]);
-            let hki = col_k[i];
-            let a = hki / hkk;
-            col_i[i] -= a * hki;
-            for r in tree.ancestor_runs(i) {
-                for (x, y) in col_i[r.clone()].iter_mut().zip(&col_k[r.clone()]) {
-                    *x -= a * y;
+        let inv_hkk = 1.0 / hkk;
+        // k's ancestors i, nearest first, as runs of consecutive DOFs: the ancestors of an i
+        // in run t are the rest of that run below it and the runs after t (so no per-i lookup)
+        let runs = tree.ancestor_runs(k);
+        for (t, run) in runs.iter().enumerate() {
+            for i in run.clone().rev() {
+                // H(k, i) lives at (i, k); update row i on its own ancestors j: H(i, j) at
+                // (j, i) (their entries of column k are still H's, overwritten only at their
+                // own turn)
+                let col_i = &mut lo[i * n..(i + 1) * n];
+                let hki = col_k[i];
+                let a = hki * inv_hkk;
+                col_i[i] -= a * hki;
+                axpy(&mut col_i[run.start..i], -a, &col_k[run.start..i]);
+                for r in &runs[t + 1..] {
+                    axpy(&mut col_i[r.clone()], -a, &col_k[r.clone()]);
                 }
+                col_k[i] = a;
             }
-            col_k[i] = a;
         }
     }
     Ok(())
+}
+
+/// `x += alpha y` over equal-length slices.
+#[inline(always)]
+fn axpy(x: &mut [f64], alpha: f64, y: &[f64]) {
+    for (x, y) in x.iter_mut().zip(y) {
+        *x += alpha * y;
+    }
 }
 
 /// Solves `(L^T D L) x = b` in place, given the factor from [`ltdl_in_place`]. The ancestors

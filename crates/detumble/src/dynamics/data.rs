@@ -30,7 +30,9 @@ pub struct Data {
     /// Motion-subspace column of each DOF in world-aligned axes about its body's origin;
     /// computed by CRBA.
     pub s_axes: Vec<Motion>,
-    /// Joint-space mass matrix `M(q)`, full symmetric, `nv x nv`; computed by CRBA.
+    /// Joint-space mass matrix `M(q)`, `nv x nv` [kg, kg m, kg m^2]: full symmetric after
+    /// [`crba`](fn@super::crba), the upper triangle only (the strict lower one left as it was) after
+    /// [`super::crba_upper`], `forward_dynamics_crba` and the reduced dynamics.
     pub mass_matrix: DMatrix<f64>,
     /// Bias forces `h(q, v) = C(q, v) v + g(q) - J^T f_ext`, length `nv`; computed by
     /// `forward_dynamics_crba`.

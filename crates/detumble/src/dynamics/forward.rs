@@ -9,7 +9,8 @@ use crate::model::Model;
 use nalgebra::DVector;
 
 /// Joint accelerations from `M(q) ddq = tau - h(q, v, f_ext)`, with `M` from CRBA and `h` from
-/// RNEA at zero acceleration, solved by the sparse factorization. Writes `data.mass_matrix`,
+/// RNEA at zero acceleration, solved by the sparse factorization. Writes `data.mass_matrix` (its
+/// upper triangle, see [`super::fill_lower_triangle`]),
 /// `data.bias`, `data.chol`, `data.ddq`.
 pub fn forward_dynamics_crba<'d>(
     model: &Model,

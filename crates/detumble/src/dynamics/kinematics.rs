@@ -1,42 +1,103 @@
 //! Forward kinematics: poses, twists and spatial accelerations of every body (RBDA §4.4).
 
 use super::Data;
-use crate::math::Motion;
-use crate::model::Model;
+use crate::math::{Motion, Planar, Transform};
+use crate::model::{Link, LinkKind, Model};
 
 /// Computes body placements for `q`, and if given, twists for `v` and spatial accelerations
 /// for `a` (all in body frames; accelerations exclude gravity).
 ///
-/// `q` has length `nq`, `v` and `a` length `nv`.
+/// `q` has length `nq`, `v` and `a` length `nv`. A revolute joint about a coordinate axis
+/// behind a translation-only placement (every joint of the paper robot's arms) takes a pass
+/// specialized at compile time for its axis ([`Planar`]); any other joint the general one.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
     debug_assert_eq!(q.len(), model.nq());
-    for (i, body) in model.bodies().iter().enumerate() {
-        let qi = &q[model.q_range(i)];
-        // placement: parent_from_body = placement * X_J(q)
-        let x = model.parent_from_body(i, qi);
-        data.parent_from_body[i] = x;
-        let k = model.rot_kind(i);
-        data.world_from_body[i] = match body.parent {
-            Some(p) => data.world_from_body[p].compose_axis(&x, k),
-            None => x,
-        };
-        let Some(v) = v else { continue };
-        // twist: v_i = X_up v_parent + S qdot
-        let vr = model.v_range(i);
-        let vj = body.joint.motion(&v[vr.clone()]);
-        let v_par = match body.parent {
-            Some(p) => x.act_inv_motion_axis(&data.v[p], k),
-            None => Motion::ZERO,
-        };
-        let vi = v_par + vj;
-        data.v[i] = vi;
-        let Some(a) = a else { continue };
-        // acceleration: a_i = X_up a_parent + S qddot + v_i x S qdot
-        let aj = body.joint.motion(&a[vr]);
-        let a_par = match body.parent {
-            Some(p) => x.act_inv_motion_axis(&data.a[p], k),
-            None => Motion::ZERO,
-        };
-        data.a[i] = a_par + aj + body.joint.cross_joint_motion(&vi, &vj);
+    for (i, link) in model.links().iter().enumerate() {
+        match link.kind {
+            LinkKind::RevAxis { axis: 0, sign } => revolute_body::<0>(data, i, link, sign, q, v, a),
+            LinkKind::RevAxis { axis: 1, sign } => revolute_body::<1>(data, i, link, sign, q, v, a),
+            LinkKind::RevAxis { sign, .. } => revolute_body::<2>(data, i, link, sign, q, v, a),
+            LinkKind::General => general_body(model, data, i, q, v, a),
+        }
     }
+}
+
+/// One body on a revolute joint about `sign * e_K` behind the translation `link.trans`.
+#[inline(always)]
+fn revolute_body<const K: usize>(
+    data: &mut Data,
+    i: usize,
+    link: &Link,
+    sign: f64,
+    q: &[f64],
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+) {
+    let r = Planar::<K>::of_angle(q[link.q], sign);
+    let p = link.trans;
+    data.parent_from_body[i] = Transform::new(r.matrix(), p);
+    data.world_from_body[i] = match link.parent {
+        Some(par) => {
+            let w = &data.world_from_body[par];
+            Transform::new(r.left_mul(&w.rot), w.trans + w.rot * p)
+        }
+        None => Transform::new(r.matrix(), p),
+    };
+    let Some(v) = v else { return };
+    // v_i = X_up v_parent + S qdot, S = sign e_K
+    let qd = sign * v[link.v];
+    let mut vi = match link.parent {
+        Some(par) => {
+            let vp = &data.v[par];
+            Motion::new(r.tr_mul(&vp.ang), r.tr_mul(&(vp.lin - p.cross(&vp.ang))))
+        }
+        None => Motion::ZERO,
+    };
+    vi.ang[K] += qd;
+    data.v[i] = vi;
+    let Some(a) = a else { return };
+    // a_i = X_up a_parent + S qddot + v_i x S qdot
+    let mut ai = match link.parent {
+        Some(par) => {
+            let ap = &data.a[par];
+            Motion::new(r.tr_mul(&ap.ang), r.tr_mul(&(ap.lin - p.cross(&ap.ang))))
+        }
+        None => Motion::ZERO,
+    };
+    ai.ang += Planar::<K>::cross_axis(&vi.ang) * qd;
+    ai.lin += Planar::<K>::cross_axis(&vi.lin) * qd;
+    ai.ang[K] += sign * a[link.v];
+    data.a[i] = ai;
+}
+
+/// One body on any joint: `placement * X_J(q)`, the joint's own motion subspace.
+fn general_body(model: &Model, data: &mut Data, i: usize, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
+    let body = &model.bodies()[i];
+    let qi = &q[model.q_range(i)];
+    // placement: parent_from_body = placement * X_J(q)
+    let x = model.parent_from_body(i, qi);
+    data.parent_from_body[i] = x;
+    let k = model.rot_kind(i);
+    data.world_from_body[i] = match body.parent {
+        Some(p) => data.world_from_body[p].compose_axis(&x, k),
+        None => x,
+    };
+    let Some(v) = v else { return };
+    // twist: v_i = X_up v_parent + S qdot
+    let vr = model.v_range(i);
+    let vj = body.joint.motion(&v[vr.clone()]);
+    let v_par = match body.parent {
+        Some(p) => x.act_inv_motion_axis(&data.v[p], k),
+        None => Motion::ZERO,
+    };
+    let vi = v_par + vj;
+    data.v[i] = vi;
+    let Some(a) = a else { return };
+    // acceleration: a_i = X_up a_parent + S qddot + v_i x S qdot
+    let aj = body.joint.motion(&a[vr]);
+    let a_par = match body.parent {
+        Some(p) => x.act_inv_motion_axis(&data.a[p], k),
+        None => Motion::ZERO,
+    };
+    data.a[i] = a_par + aj + body.joint.cross_joint_motion(&vi, &vj);
 }

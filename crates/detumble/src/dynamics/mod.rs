@@ -5,6 +5,7 @@
 //! | [`forward_kinematics`] | `parent_from_body`, `world_from_body`, `v`, `a` |
 //! | [`rnea`](fn@rnea) | kinematics + `f`, `tau` |
 //! | [`crba`](fn@crba) | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
+//! | [`crba_upper`] | the same, `mass_matrix` above the diagonal only (Pinocchio's `crba`) |
 //! | [`aba`](fn@aba) | kinematics + `ia`, `pa`, `c`, `ddq` |
 //! | [`forward_dynamics_crba`] | `rnea` + `crba` + `chol`, `ddq` |
 //! | [`reduced_dynamics`] | tree quantities + `mass_matrix_r`, `bias_r` |
@@ -26,7 +27,7 @@ pub mod reduced;
 pub mod rk4;
 
 pub use aba::aba;
-pub use crba::crba;
+pub use crba::{crba, crba_upper, fill_lower_triangle};
 pub use data::Data;
 pub use forward::forward_dynamics_crba;
 pub use free_body::FreeBody;

@@ -1,8 +1,8 @@
 //! Recursive Newton-Euler inverse dynamics (RBDA Table 5.1).
 
 use super::Data;
-use crate::math::{Force, Motion};
-use crate::model::Model;
+use crate::math::{Force, Motion, Planar, Transform};
+use crate::model::{Link, LinkKind, Model};
 use nalgebra::DVector;
 
 /// Joint forces `tau = M(q) a + h(q, v) - J^T f_ext` for configuration `q`, velocity `v` and
@@ -35,19 +35,16 @@ pub fn rnea_on_kinematics<'d>(
     f_ext: Option<&[Force]>,
 ) -> &'d DVector<f64> {
     let a0 = Motion::new(nalgebra::Vector3::zeros(), -model.gravity());
-    for (i, body) in model.bodies().iter().enumerate() {
-        let vr = model.v_range(i);
-        let x = &data.parent_from_body[i];
-        let vj = body.joint.motion(&v[vr.clone()]);
-        let aj = body.joint.motion(&a[vr]);
-        let a_par = match body.parent {
-            Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
-            None => x.act_inv_motion(&a0),
+    for (i, link) in model.links().iter().enumerate() {
+        let ai = match link.kind {
+            LinkKind::RevAxis { axis: 0, sign } => revolute_acceleration::<0>(data, i, link, sign, v, a, &a0),
+            LinkKind::RevAxis { axis: 1, sign } => revolute_acceleration::<1>(data, i, link, sign, v, a, &a0),
+            LinkKind::RevAxis { sign, .. } => revolute_acceleration::<2>(data, i, link, sign, v, a, &a0),
+            LinkKind::General => general_acceleration(model, data, i, v, a, &a0),
         };
-        let vi = data.v[i];
-        let ai = a_par + aj + body.joint.cross_joint_motion(&vi, &vj);
         data.a[i] = ai;
-        let inertia = &body.inertia;
+        let vi = data.v[i];
+        let inertia = &model.bodies()[i].inertia;
         let mut fi = if model.is_massless(i) {
             Force::ZERO
         } else {
@@ -60,14 +57,72 @@ pub fn rnea_on_kinematics<'d>(
         data.f[i] = fi;
     }
     // backward pass: tau_i = S_i^T f_i, f_parent += X_up^T f_i
-    for i in (0..model.nb()).rev() {
-        let body = &model.bodies()[i];
-        let vr = model.v_range(i);
-        body.joint.project_force(&data.f[i], &mut data.tau.as_mut_slice()[vr]);
-        if let Some(p) = body.parent {
-            let fp = data.parent_from_body[i].act_force_axis(&data.f[i], model.rot_kind(i));
+    let tau = data.tau.as_mut_slice();
+    for (i, link) in model.links().iter().enumerate().rev() {
+        let fi = data.f[i];
+        let x = &data.parent_from_body[i];
+        let fp = match link.kind {
+            LinkKind::RevAxis { axis: 0, sign } => revolute_force::<0>(x, &fi, sign, &mut tau[link.v]),
+            LinkKind::RevAxis { axis: 1, sign } => revolute_force::<1>(x, &fi, sign, &mut tau[link.v]),
+            LinkKind::RevAxis { sign, .. } => revolute_force::<2>(x, &fi, sign, &mut tau[link.v]),
+            LinkKind::General => {
+                model.bodies()[i].joint.project_force(&fi, &mut tau[link.v..link.v + link.nv]);
+                x.act_force_axis(&fi, model.rot_kind(i))
+            }
+        };
+        if let Some(p) = link.parent {
             data.f[p] += fp;
         }
     }
     &data.tau
+}
+
+/// `a_i = X_up a_parent + S qddot + v_i x S qdot` for a revolute joint about `sign * e_K`
+/// behind a translation-only placement (`a_parent = -gravity` for a root).
+#[inline(always)]
+fn revolute_acceleration<const K: usize>(
+    data: &Data,
+    i: usize,
+    link: &Link,
+    sign: f64,
+    v: &[f64],
+    a: &[f64],
+    a0: &Motion,
+) -> Motion {
+    let x = &data.parent_from_body[i];
+    let r = Planar::<K>::of_matrix(&x.rot);
+    let ap = match link.parent {
+        Some(p) => &data.a[p],
+        None => a0,
+    };
+    let mut ai = Motion::new(r.tr_mul(&ap.ang), r.tr_mul(&(ap.lin - x.trans.cross(&ap.ang))));
+    let (vi, qd) = (&data.v[i], sign * v[link.v]);
+    ai.ang += Planar::<K>::cross_axis(&vi.ang) * qd;
+    ai.lin += Planar::<K>::cross_axis(&vi.lin) * qd;
+    ai.ang[K] += sign * a[link.v];
+    ai
+}
+
+/// The same for any joint, through its own motion subspace.
+fn general_acceleration(model: &Model, data: &Data, i: usize, v: &[f64], a: &[f64], a0: &Motion) -> Motion {
+    let body = &model.bodies()[i];
+    let vr = model.v_range(i);
+    let x = &data.parent_from_body[i];
+    let vj = body.joint.motion(&v[vr.clone()]);
+    let aj = body.joint.motion(&a[vr]);
+    let a_par = match body.parent {
+        Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
+        None => x.act_inv_motion(a0),
+    };
+    a_par + aj + body.joint.cross_joint_motion(&data.v[i], &vj)
+}
+
+/// `tau = S^T f` into `tau` and `X_up^T f` (the force on the parent, parent frame) for a
+/// revolute joint about `sign * e_K` behind a translation-only placement `x`.
+#[inline(always)]
+fn revolute_force<const K: usize>(x: &Transform, f: &Force, sign: f64, tau: &mut f64) -> Force {
+    *tau = sign * f.ang[K];
+    let r = Planar::<K>::of_matrix(&x.rot);
+    let lin = r.mul(&f.lin);
+    Force::new(r.mul(&f.ang) + x.trans.cross(&lin), lin)
 }

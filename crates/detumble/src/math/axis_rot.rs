@@ -120,6 +120,101 @@ impl Transform {
     }
 }
 
+/// Rotation about the coordinate axis `K` (0 x, 1 y, 2 z) by its cosine `c` and sine `s`, for
+/// passes specialized at compile time: each product touches only the plane `(I, J)` of
+/// `I = K + 1`, `J = K + 2` (mod 3), as [`AxisRot`] does at run time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Planar<const K: usize> {
+    /// Cosine of the angle.
+    pub c: f64,
+    /// Sine of the angle (the axis sign folded in).
+    pub s: f64,
+}
+
+impl<const K: usize> Planar<K> {
+    const I: usize = (K + 1) % 3;
+    const J: usize = (K + 2) % 3;
+
+    /// The rotation of a revolute joint about `sign * e_K` by `angle` \[rad\].
+    #[inline(always)]
+    pub fn of_angle(angle: f64, sign: f64) -> Self {
+        let (s, c) = super::sincos::sin_cos(angle);
+        Planar { c, s: s * sign }
+    }
+
+    /// Reads the cosine and sine back from a rotation matrix of this sparsity.
+    #[inline(always)]
+    pub fn of_matrix(r: &Mat3) -> Self {
+        Planar { c: r[(Self::I, Self::I)], s: r[(Self::J, Self::I)] }
+    }
+
+    /// The 3 x 3 matrix.
+    #[inline(always)]
+    pub fn matrix(&self) -> Mat3 {
+        let mut m = Mat3::identity();
+        m[(Self::I, Self::I)] = self.c;
+        m[(Self::I, Self::J)] = -self.s;
+        m[(Self::J, Self::I)] = self.s;
+        m[(Self::J, Self::J)] = self.c;
+        m
+    }
+
+    /// `r v`.
+    #[inline(always)]
+    pub fn mul(&self, v: &Vec3) -> Vec3 {
+        let (i, j) = (v[Self::I], v[Self::J]);
+        let mut o = *v;
+        o[Self::I] = self.c * i - self.s * j;
+        o[Self::J] = self.s * i + self.c * j;
+        o
+    }
+
+    /// `r^T v`.
+    #[inline(always)]
+    pub fn tr_mul(&self, v: &Vec3) -> Vec3 {
+        let (i, j) = (v[Self::I], v[Self::J]);
+        let mut o = *v;
+        o[Self::I] = self.c * i + self.s * j;
+        o[Self::J] = self.c * j - self.s * i;
+        o
+    }
+
+    /// `a r` for any `a`.
+    #[inline(always)]
+    pub fn left_mul(&self, a: &Mat3) -> Mat3 {
+        let (ai, aj) = (a.column(Self::I).into_owned(), a.column(Self::J).into_owned());
+        let mut o = *a;
+        o.set_column(Self::I, &(ai * self.c + aj * self.s));
+        o.set_column(Self::J, &(aj * self.c - ai * self.s));
+        o
+    }
+
+    /// `r m r^T` for any `m` (a 3 x 3 block of a spatial operator turned by the rotation).
+    #[inline(always)]
+    pub fn congruence(&self, m: &Mat3) -> Mat3 {
+        let rm = Mat3::from_columns(&[
+            self.mul(&m.column(0).into_owned()),
+            self.mul(&m.column(1).into_owned()),
+            self.mul(&m.column(2).into_owned()),
+        ]);
+        // (r m) r^T: columns I and J mix
+        let (ci, cj) = (rm.column(Self::I).into_owned(), rm.column(Self::J).into_owned());
+        let mut o = rm;
+        o.set_column(Self::I, &(ci * self.c - cj * self.s));
+        o.set_column(Self::J, &(ci * self.s + cj * self.c));
+        o
+    }
+
+    /// `x cross e_K` for any `x` (the cross product with the rotation axis).
+    #[inline(always)]
+    pub fn cross_axis(x: &Vec3) -> Vec3 {
+        let mut o = Vec3::zeros();
+        o[Self::I] = x[Self::J];
+        o[Self::J] = -x[Self::I];
+        o
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,5 +252,40 @@ mod tests {
             }
         }
         assert_eq!(checked, 28);
+    }
+
+    /// The compile-time planar products against the general ones, both signs of each axis, all
+    /// four quadrants: equal to a few ulps, and the matrix equal to the joint's.
+    #[test]
+    fn the_planar_products_are_the_general_ones() {
+        fn check<const K: usize>(a: &Mat3, v: &Vec3) -> usize {
+            let close = |x: &[f64], y: &[f64]| {
+                x.iter().zip(y).all(|(x, y)| (x - y).abs() <= 4.0 * f64::EPSILON * (1.0 + y.abs()))
+            };
+            let mut n = 0;
+            for sign in [1.0, -1.0] {
+                let mut axis = Vec3::zeros();
+                axis[K] = sign;
+                for q in [0.3, 2.0, -2.5, -0.8] {
+                    let p = Planar::<K>::of_angle(q, sign);
+                    let r = p.matrix();
+                    let exact = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), q);
+                    assert!(close(r.as_slice(), exact.matrix().as_slice()));
+                    assert_eq!(Planar::<K>::of_matrix(&r), p);
+                    assert!(close(p.mul(v).as_slice(), (r * v).as_slice()));
+                    assert!(close(p.tr_mul(v).as_slice(), r.tr_mul(v).as_slice()));
+                    assert!(close(p.left_mul(a).as_slice(), (a * r).as_slice()));
+                    assert!(close(p.congruence(a).as_slice(), (r * a * r.transpose()).as_slice()));
+                    let mut e = Vec3::zeros();
+                    e[K] = 1.0;
+                    assert_eq!(Planar::<K>::cross_axis(v), v.cross(&e));
+                    n += 1;
+                }
+            }
+            n
+        }
+        let a = Mat3::new(0.3, -1.2, 0.7, 2.1, 0.4, -0.9, -0.5, 1.6, 0.8);
+        let v = Vec3::new(0.37, -1.91, 2.53);
+        assert_eq!(check::<0>(&a, &v) + check::<1>(&a, &v) + check::<2>(&a, &v), 24);
     }
 }

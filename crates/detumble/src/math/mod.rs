@@ -4,13 +4,14 @@
 //! unavoidable the order is `[ang; lin]` (Featherstone). Transforms follow Pinocchio's SE(3)
 //! semantics: `a_from_b` maps coordinates expressed in frame `b` to frame `a`.
 
+pub mod sincos;
 pub mod so3;
 pub mod spatial;
 pub mod transform;
 pub mod axis_rot;
 pub mod inertia;
 
-pub use axis_rot::AxisRot;
+pub use axis_rot::{AxisRot, Planar};
 pub use inertia::SpatialInertia;
 pub use spatial::{Force, Motion};
 pub use transform::Transform;

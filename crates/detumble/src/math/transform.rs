@@ -121,6 +121,33 @@ impl Transform {
         x
     }
 
+    /// [`Transform::act_mat6`] for a rotation about the coordinate axis `K` (cosine and sine
+    /// in `r`): the three blocks turn by congruences that touch one plane.
+    #[inline]
+    pub fn act_mat6_planar<const K: usize>(&self, r: &super::Planar<K>, i_b: &Mat6) -> Mat6 {
+        let a = i_b.fixed_view::<3, 3>(0, 0).into_owned();
+        let b = i_b.fixed_view::<3, 3>(0, 3).into_owned();
+        let c = i_b.fixed_view::<3, 3>(3, 3).into_owned();
+        Self::shift_blocks(&self.trans, &r.congruence(&a), &r.congruence(&b), &r.congruence(&c))
+    }
+
+    /// The blocks of a symmetric spatial operator rotated into `a`'s axes, moved to `a`'s
+    /// origin `trans` away (the second half of RBDA eq. 2.66, `P = [trans x]`).
+    #[inline(always)]
+    fn shift_blocks(trans: &Vec3, ar: &Mat3, br: &Mat3, cr: &Mat3) -> Mat6 {
+        let p = skew(trans);
+        let pbt = p * br.transpose();
+        let pc = p * cr;
+        let b_new = br + pc;
+        let a_new = ar + pbt + pbt.transpose() - pc * p;
+        let mut out = Mat6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_new);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_new);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_new.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(cr);
+        out
+    }
+
     /// Expresses a general symmetric 6 x 6 spatial operator (e.g. an articulated-body
     /// inertia) given in `b` in frame `a`: `Xf * I * Xm^-1` (RBDA eq. 2.66).
     pub fn act_mat6(&self, i_b: &Mat6) -> Mat6 {
@@ -132,17 +159,8 @@ impl Transform {
         let ar = r * a * r.transpose();
         let br = r * b * r.transpose();
         let cr = r * c * r.transpose();
-        // shift the reference point by trans: P = [trans x]
-        let p = skew(&self.trans);
-        let pbt = p * br.transpose();
-        let b_new = br + p * cr;
-        let a_new = ar + pbt + pbt.transpose() - p * cr * p;
-        let mut out = Mat6::zeros();
-        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_new);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_new);
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_new.transpose());
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&cr);
-        out
+        // shift the reference point by trans
+        Self::shift_blocks(&self.trans, &ar, &br, &cr)
     }
 }
 

@@ -332,8 +332,8 @@ impl Reduction {
     pub fn reduce_matrix(&self, q_r: &[f64], m_tree: &nalgebra::DMatrix<f64>, m_r: &mut nalgebra::DMatrix<f64>) {
         let nt = m_tree.nrows();
         let mt = m_tree.as_slice();
-        // lower triangle of the column-major tree matrix
-        let sym = |i: usize, j: usize| if i >= j { mt[j * nt + i] } else { mt[i * nt + j] };
+        // upper triangle of the column-major tree matrix (all that the CRBA fills)
+        let sym = |i: usize, j: usize| if i <= j { mt[j * nt + i] } else { mt[i * nt + j] };
         // each follower's slope g'(x) once (no allocation: a stack buffer for up to 32
         // followers, evaluated on demand beyond)
         const BUF: usize = 32;

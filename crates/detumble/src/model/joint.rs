@@ -220,7 +220,7 @@ impl Joint {
 /// Rotation of a revolute joint: exact closed forms for the coordinate axes, Rodrigues otherwise.
 #[inline]
 pub fn revolute_rotation(axis: &Vec3, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = crate::math::sincos::sin_cos(angle);
     // about -e_k by q is about e_k by -q (the mirrored arm's axes)
     match AxisRot::of_axis(axis) {
         AxisRot::Z => {

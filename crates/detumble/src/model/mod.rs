@@ -34,6 +34,54 @@ pub struct Body {
     pub inertia: SpatialInertia,
 }
 
+/// How the dynamics passes specialize a body's joint, decided once at build.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinkKind {
+    /// Revolute about `sign * e_axis` (`axis` 0, 1 or 2 for x, y, z) behind a translation-only
+    /// placement: `parent_from_body = (R_axis(sign q), placement translation)`.
+    RevAxis {
+        /// Index of the coordinate axis (0 x, 1 y, 2 z).
+        axis: usize,
+        /// Sign of the axis, +1 or -1.
+        sign: f64,
+    },
+    /// Any other joint or placement: the general `placement * X_J(q)`.
+    General,
+}
+
+/// The hot per-body data of the dynamics passes, flat in body order (Pinocchio keeps the same
+/// per-joint indices in its `JointModel`s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    /// Parent body index (`None` for a root).
+    pub parent: Option<usize>,
+    /// First configuration coordinate of the joint.
+    pub q: usize,
+    /// First velocity coordinate (DOF) of the joint.
+    pub v: usize,
+    /// Number of DOFs of the joint.
+    pub nv: usize,
+    /// Joint specialization.
+    pub kind: LinkKind,
+    /// Translation of the placement, parent body frame \[m\].
+    pub trans: Vec3,
+}
+
+impl Link {
+    fn new(body: &Body, q: usize, v: usize, translation_only: bool) -> Link {
+        let kind = match body.joint {
+            Joint::Revolute { axis } if translation_only => match crate::math::AxisRot::of_axis(&axis) {
+                crate::math::AxisRot::X => LinkKind::RevAxis { axis: 0, sign: axis.x },
+                crate::math::AxisRot::Y => LinkKind::RevAxis { axis: 1, sign: axis.y },
+                crate::math::AxisRot::Z => LinkKind::RevAxis { axis: 2, sign: axis.z },
+                crate::math::AxisRot::General => LinkKind::General,
+            },
+            _ => LinkKind::General,
+        };
+        Link { parent: body.parent, q, v, nv: body.joint.nv(), kind, trans: body.placement.trans }
+    }
+}
+
 /// The expanded parent array over degrees of freedom (RBDA §6.5) with every DOF's ancestor
 /// list precomputed, for the sparse factorization and the CRBA's ancestor walks.
 #[derive(Clone, Debug, Default)]
@@ -123,6 +171,7 @@ pub struct Model {
     placement_translation_only: Vec<bool>,
     massless: Vec<bool>,
     rot_kind: Vec<crate::math::AxisRot>,
+    links: Vec<Link>,
     subtree_end: Vec<usize>,
     couplings: coupling::Reduction,
 }
@@ -228,6 +277,12 @@ impl Model {
     #[inline]
     pub fn rot_kind(&self, i: usize) -> crate::math::AxisRot {
         self.rot_kind[i]
+    }
+
+    /// The bodies' hot data for the dynamics passes, in body order (see [`Link`]).
+    #[inline]
+    pub fn links(&self) -> &[Link] {
+        &self.links
     }
 
     /// Index of the body called `name`.
@@ -501,7 +556,7 @@ impl ModelBuilder {
                 subtree_end[p] = subtree_end[p].max(subtree_end[i]);
             }
         }
-        let placement_translation_only =
+        let placement_translation_only: Vec<bool> =
             bodies.iter().map(|b| b.placement.rot == crate::math::Mat3::identity()).collect();
         let massless = bodies.iter().map(|b| b.inertia == crate::math::SpatialInertia::ZERO).collect();
         let rot_kind = bodies
@@ -511,6 +566,11 @@ impl ModelBuilder {
                 Joint::Revolute { axis } if t => crate::math::AxisRot::of_axis(&axis),
                 _ => crate::math::AxisRot::General,
             })
+            .collect();
+        let links = bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Link::new(b, q_idx[i], v_idx[i], placement_translation_only[i]))
             .collect();
         let mut model = Model {
             name: self.name,
@@ -525,6 +585,7 @@ impl ModelBuilder {
             placement_translation_only,
             massless,
             rot_kind,
+            links,
             subtree_end,
             couplings: coupling::Reduction::identity(0, 0),
         };
