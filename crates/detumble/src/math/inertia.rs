@@ -84,20 +84,26 @@ impl SpatialInertia {
     /// The same inertia in axes rotated by `rot` (`a_from_f` a pure rotation).
     #[inline]
     pub fn rotated(&self, rot: &Mat3) -> SpatialInertia {
-        SpatialInertia { mass: self.mass, h: rot * self.h, i_o: rot * self.i_o * rot.transpose() }
+        // r i r^T is symmetric: its six distinct entries, rows of (r i) against rows of r
+        let ri = rot * self.i_o;
+        let e = |a: usize, b: usize| ri[(a, 0)] * rot[(b, 0)] + ri[(a, 1)] * rot[(b, 1)] + ri[(a, 2)] * rot[(b, 2)];
+        let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
+        SpatialInertia { mass: self.mass, h: rot * self.h, i_o: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 
     /// The same inertia about a point at `-d` in this frame's axes (`a_from_f` a pure
     /// translation by `d`: the frame's origin sits at `d` in `a`).
     #[inline]
     pub fn translated(&self, d: &Vec3) -> SpatialInertia {
-        let hd = self.h.dot(d);
-        let mut i_o = self.i_o - (d * self.h.transpose() + self.h * d.transpose() + d * d.transpose() * self.mass);
-        let diag = 2.0 * hd + self.mass * d.norm_squared();
-        i_o[(0, 0)] += diag;
-        i_o[(1, 1)] += diag;
-        i_o[(2, 2)] += diag;
-        SpatialInertia { mass: self.mass, h: self.h + d * self.mass, i_o }
+        // with g = h + m d (the new first moment): d h^T + h d^T + m d d^T = d g^T + h d^T,
+        // symmetric, and 2 h.d + m |d|^2 = d.(h + g); six distinct entries
+        let (h, g) = (&self.h, self.h + d * self.mass);
+        let diag = d.dot(&(h + g));
+        let o = &self.i_o;
+        let e = |a: usize, b: usize| o[(a, b)] - (d[a] * g[b] + h[a] * d[b]);
+        let (xx, yy, zz) = (e(0, 0) + diag, e(1, 1) + diag, e(2, 2) + diag);
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        SpatialInertia { mass: self.mass, h: g, i_o: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 
     /// The 6 x 6 matrix in `[ang; lin]` order.

@@ -8,7 +8,7 @@ use super::{skew, Mat3, Vec3};
 /// Rotation matrix of angle `angle` \[rad\] about the unit axis `axis` (Rodrigues).
 #[inline]
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = super::sincos::sin_cos(angle);
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Mat3::new(
