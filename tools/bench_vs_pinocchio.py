@@ -244,6 +244,10 @@ def main():
     ap.add_argument("--metric", choices=["cpu", "wall"], default="cpu")
     ap.add_argument("--anchors", help="anchors folder (default: $ANCHORS_DIR, else shared/anchors in or next to the repo)")
     ap.add_argument("--json-out", help="write all raw results here")
+    ap.add_argument("--rounds", type=int, default=0,
+                    help="also run detumble and the first C++ benchmark alternately this many times and report "
+                         "each call's ratio per round (median and range): on a shared machine whose speed drifts "
+                         "over minutes, a ratio taken within one round is the fair one")
     args = ap.parse_args()
     urdf = os.path.abspath(args.urdf)
     med, mn = f"{args.metric}_med", f"{args.metric}_min"
@@ -347,10 +351,36 @@ def main():
         for r in rows2:
             print(line(r))
         print("  (recorded med = best of the 3 runs' medians; crba/aba = the faster of LOCAL/WORLD)")
+    if args.rounds > 0 and cpps:
+        rounds_report(args, urdf, cpps[0]["binary"], med)
     if args.json_out:
         json.dump({"machine": cpu, "urdf": urdf, "detumble": det, "python": py, "cpp": cpps,
                    "recorded": {f"{k[0]}|{k[1]}": v for k, v in rec.items()}}, open(args.json_out, "w"), indent=1)
         print(f"\nraw results: {args.json_out}")
+
+
+def rounds_report(args, urdf, binary, med):
+    """detumble and `binary` alternately, `args.rounds` times: each call's ratio within a round."""
+    per_call = {key: [] for key, *_ in CALLS}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.rounds):
+            log(f"== round {r + 1} of {args.rounds}")
+            det = run_detumble(urdf, args.samples, args.batches)
+            cpp = run_cpp(binary, urdf, args.cpp_batches, tmp)
+            if not cpp:
+                return
+            for key, label, dname, cnames, _ in CALLS:
+                d = det["rows"].get(dname, {}).get(med)
+                cv, _ = best_row(cpp["rows"], cnames, med)
+                if d is not None and cv:
+                    per_call[key].append(d / cv)
+    print(f"\nratio detumble / {os.path.basename(binary)} within each of {args.rounds} alternating rounds "
+          f"({args.metric} medians; {args.batches} detumble and {args.cpp_batches} C++ batches a round):")
+    for key, label, *_ in CALLS:
+        x = sorted(per_call[key])
+        if x:
+            print(f"  {label:<26} median {statistics.median(x):.2f}  range {x[0]:.2f} to {x[-1]:.2f}  "
+                  f"({', '.join(f'{v:.2f}' for v in per_call[key])})")
 
 
 if __name__ == "__main__":

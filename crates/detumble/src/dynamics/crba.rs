@@ -98,13 +98,15 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
             // column k: M(j, k) = S_j . F for k and its ancestor DOFs j (a DOF below the free
             // root has all six of its DOFs among its ancestors, the lowest run ending in 0)
             let col = &mut m[k * n..(k + 1) * n];
-            col[k] = data.s_world[k].dot(&f);
+            let s_world = &data.s_world[..n];
+            col[k] = s_world[k].dot(&f);
             let runs = tree.ancestor_runs(k);
             let below_root = free_root && k >= 6 && runs.last().is_some_and(|r| r.start == 0);
             let stop = if below_root { 6 } else { 0 };
             for r in runs {
-                for j in r.start.max(stop)..r.end {
-                    col[j] = data.s_world[j].dot(&f);
+                let lo = r.start.max(stop).min(r.end);
+                for (c, s) in col[lo..r.end].iter_mut().zip(&s_world[lo..r.end]) {
+                    *c = s.dot(&f);
                 }
             }
             if below_root {
