@@ -25,6 +25,8 @@ earlier in the anchors' timings file, labelled as such: they were not measured b
 Usage (any python; it re-runs itself with the anchors' venv python when `pinocchio` is missing):
   python tools/bench_vs_pinocchio.py [--urdf models/dual_arm.urdf] [--samples 1000]
       [--batches 200] [--py-batches 40] [--cpp auto|skip] [--cpp-batches 200] [--json-out F]
+      [--rounds N]   (then N rounds of detumble and the first C++ benchmark, alternating: each
+                      call's ratio within a round, median and range)
 """
 import argparse, glob, json, os, platform, re, statistics, subprocess, sys, tempfile, time
 

@@ -203,7 +203,7 @@ pub fn run_dynamics(args: DynamicsArgs) -> Result<()> {
                 None => Ok(()),
             }
         };
-        finite("mass matrix", data.mass_matrix.as_slice())?;
+        finite("mass matrix", &mass_matrix.concat())?;
         finite("bias force", &bias)?;
         finite("ABA acceleration", &ddq_aba)?;
         finite("CRBA acceleration", &ddq_crba)?;

@@ -159,3 +159,104 @@ fn the_upper_crba_is_the_full_ones_upper_triangle() {
         }
     }
 }
+
+/// A tree of revolute joints about `±x`, `±y`, `±z` (with fixed, prismatic and spherical
+/// joints, branches, massless bodies and a free, revolute or fixed root), and its twin whose
+/// placements are turned by 1e-200 rad: the twin's joints all take the general path
+/// (`LinkKind::General`), the original's revolutes the passes specialized for their axis.
+fn axis_aligned_tree(seed: u64, nb: usize, root: usize, twin: bool) -> Model {
+    use detumble::math::{so3::axis_angle, Mat3, SpatialInertia, Transform, Vec3};
+    use detumble::model::{Joint, ModelBuilder};
+    let mut rng = Rng::new(seed);
+    let tilt = if twin { axis_angle(&Vec3::z(), 1e-200) } else { Mat3::identity() };
+    let axis = |rng: &mut Rng| {
+        let mut a = Vec3::zeros();
+        a[rng.below(3)] = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+        a
+    };
+    let root_joint = match root {
+        0 => Joint::Free,
+        1 => Joint::Revolute { axis: axis(&mut rng) },
+        _ => Joint::Fixed,
+    };
+    let mut b = ModelBuilder::new(format!("axes{seed}")).gravity(Vec3::new(0.3, -0.2, -9.81));
+    let t0 = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5));
+    b.add_body("b0", None, "j0", root_joint, Transform::new(tilt, t0), rng.inertia());
+    for i in 1..nb {
+        let parent = if rng.uniform() < 0.55 { i - 1 } else { rng.below(i) };
+        let u = rng.uniform();
+        let joint = match u {
+            u if u < 0.75 => Joint::Revolute { axis: axis(&mut rng) },
+            u if u < 0.83 => Joint::Fixed,
+            u if u < 0.92 => Joint::Prismatic { axis: axis(&mut rng) },
+            _ => Joint::Spherical,
+        };
+        let trans = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5));
+        let inertia = if rng.uniform() < 0.1 { SpatialInertia::ZERO } else { rng.inertia() };
+        b.add_body(format!("b{i}"), Some(parent), format!("j{i}"), joint, Transform::new(tilt, trans), inertia);
+    }
+    b.build().expect("a valid tree")
+}
+
+/// The axis-specialized passes of forward kinematics, RNEA, CRBA, ABA and CRBA + LTDL
+/// against the general ones on the twin trees above (180 trees of 1 to 30 bodies, both axis
+/// signs, three kinds of root, with an external force). Both do the same products up to
+/// skipped zeros and ones, so they differ by the twin's 1e-200 tilt alone (observed: 6e-200);
+/// 1e-15 relative (max-norm, floor 1, a few ulps) would admit a reordered sum but not an error
+/// in a specialized formula.
+#[test]
+fn the_axis_specialized_passes_are_the_general_ones() {
+    use detumble::dynamics::forward_kinematics;
+    use detumble::math::{Force, Vec3};
+    use detumble::model::LinkKind;
+    const TIGHT: f64 = 1e-15;
+    let (mut flipped, mut revolute_roots, mut worst) = (0, 0, 0.0_f64);
+    for seed in 0..60u64 {
+        for root in 0..3 {
+            let nb = 1 + (seed as usize * 7) % 30;
+            let (m, g) = (axis_aligned_tree(seed, nb, root, false), axis_aligned_tree(seed, nb, root, true));
+            assert!(g.links().iter().all(|l| l.kind == LinkKind::General), "the twin takes the general path");
+            flipped +=
+                m.links().iter().filter(|l| matches!(l.kind, LinkKind::RevAxis { sign, .. } if sign < 0.0)).count();
+            revolute_roots += usize::from(matches!(m.links()[0].kind, LinkKind::RevAxis { .. }));
+            let mut rng = Rng::new(seed + 1000);
+            let (mut dm, mut dg) = (Data::new(&m), Data::new(&g));
+            let nv = m.nv();
+            let q = random_configuration(&m, &mut rng);
+            let (v, a, tau) =
+                (random_vector(nv, 1.0, &mut rng), random_vector(nv, 1.0, &mut rng), random_vector(nv, 1.0, &mut rng));
+            let mut f_ext = vec![Force::ZERO; m.nb()];
+            f_ext[m.nb() - 1] = Force::new(Vec3::new(0.1, 0.2, -0.3), Vec3::new(1.0, -2.0, 0.5));
+            let mut check = |what: &str, x: &[f64], y: &[f64]| {
+                let e = rel_err(x, y, 1.0);
+                worst = worst.max(e);
+                assert!(e < TIGHT, "seed {seed} root {root}: {what} differs by {e:e}");
+            };
+            forward_kinematics(&m, &mut dm, &q, Some(&v), Some(&a));
+            forward_kinematics(&g, &mut dg, &q, Some(&v), Some(&a));
+            for i in 0..m.nb() {
+                let (xm, xg) = (&dm.world_from_body[i], &dg.world_from_body[i]);
+                check("world rotation", xm.rot.as_slice(), xg.rot.as_slice());
+                check("world position", xm.trans.as_slice(), xg.trans.as_slice());
+                check("twist", dm.v[i].to_vector().as_slice(), dg.v[i].to_vector().as_slice());
+                check("acceleration", dm.a[i].to_vector().as_slice(), dg.a[i].to_vector().as_slice());
+            }
+            let tm = rnea(&m, &mut dm, &q, &v, &a, Some(&f_ext)).clone();
+            check("RNEA", tm.as_slice(), rnea(&g, &mut dg, &q, &v, &a, Some(&f_ext)).as_slice());
+            let mm = crba(&m, &mut dm, &q).clone();
+            check("CRBA", mm.as_slice(), crba(&g, &mut dg, &q).as_slice());
+            let am = aba(&m, &mut dm, &q, &v, &tau, Some(&f_ext)).clone();
+            check("ABA", am.as_slice(), aba(&g, &mut dg, &q, &v, &tau, Some(&f_ext)).as_slice());
+            // (a massless leaf makes M singular: then both refuse it)
+            match (
+                forward_dynamics_crba(&m, &mut dm, &q, &v, &tau, Some(&f_ext)),
+                forward_dynamics_crba(&g, &mut dg, &q, &v, &tau, Some(&f_ext)),
+            ) {
+                (Ok(x), Ok(y)) => check("CRBA + LTDL", x.as_slice(), y.as_slice()),
+                (x, y) => assert_eq!(x.is_ok(), y.is_ok(), "seed {seed} root {root}: one factorization failed"),
+            }
+        }
+    }
+    assert!(flipped > 100 && revolute_roots > 10, "{flipped} -e_K axes, {revolute_roots} revolute roots");
+    eprintln!("axis-specialized against general passes: largest difference {worst:e}");
+}

@@ -96,7 +96,7 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
             };
             let f = Force::new(f.ang + x.trans.cross(&f.lin), f.lin);
             // column k: M(j, k) = S_j . F for k and its ancestor DOFs j (a DOF below the free
-            // root has all six of its DOFs among its ancestors, the lowest run ending in 0)
+            // root has all six of its DOFs among its ancestors, the last run starting at 0)
             let col = &mut m[k * n..(k + 1) * n];
             let s_world = &data.s_world[..n];
             col[k] = s_world[k].dot(&f);

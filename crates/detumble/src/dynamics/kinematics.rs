@@ -8,7 +8,7 @@ use crate::model::{Link, LinkKind, Model};
 /// for `a` (all in body frames; accelerations exclude gravity).
 ///
 /// `q` has length `nq`, `v` and `a` length `nv`. A revolute joint about a coordinate axis
-/// behind a translation-only placement (every joint of the paper robot's arms) takes a pass
+/// behind a translation-only placement (the paper robot's arm joints, with their default axes) takes a pass
 /// specialized at compile time for its axis ([`Planar`]); any other joint the general one.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
     debug_assert_eq!(q.len(), model.nq());

@@ -5,9 +5,9 @@
 //! | [`forward_kinematics`] | `parent_from_body`, `world_from_body`, `v`, `a` |
 //! | [`rnea`](fn@rnea) | kinematics + `f`, `tau` |
 //! | [`crba`](fn@crba) | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
-//! | [`crba_upper`] | the same, `mass_matrix` above the diagonal only (Pinocchio's `crba`) |
+//! | [`crba_upper`] | the same, `mass_matrix` on and above the diagonal only (Pinocchio's `crba`) |
 //! | [`aba`](fn@aba) | kinematics + `ia`, `pa`, `c`, `ddq` |
-//! | [`forward_dynamics_crba`] | `rnea` + `crba` + `chol`, `ddq` |
+//! | [`forward_dynamics_crba`] | `rnea` + `crba_upper` + `bias`, `chol`, `ddq` |
 //! | [`reduced_dynamics`] | tree quantities + `mass_matrix_r`, `bias_r` |
 //!
 //! External forces `f_ext` are given per body as spatial forces **in world coordinates, about

@@ -10,7 +10,7 @@ use crate::model::Model;
 
 /// Reduced mass matrix and bias forces at reduced configuration `q_r` and velocity `v_r`,
 /// with world-frame external forces `f_ext` (per body) mapped through `G^T`. Writes
-/// `data.q_tree`, `data.v_tree`, `data.a_tree` (= gamma), `data.mass_matrix`,
+/// `data.q_tree`, `data.v_tree`, `data.a_tree` (= gamma), `data.mass_matrix` (its upper triangle),
 /// `data.mass_matrix_r` and `data.bias_r`.
 pub fn reduced_dynamics(model: &Model, data: &mut Data, q_r: &[f64], v_r: &[f64], f_ext: Option<&[Force]>) {
     let red = model.reduction();

@@ -327,8 +327,8 @@ impl Reduction {
         }
     }
 
-    /// Reduced mass matrix `M_r = G^T M G` (only the lower triangle of `m_tree` is read; the
-    /// full symmetric `m_r` is written).
+    /// Reduced mass matrix `M_r = G^T M G` (only the upper triangle of `m_tree` is read, as the
+    /// CRBA fills it; the full symmetric `m_r` is written).
     pub fn reduce_matrix(&self, q_r: &[f64], m_tree: &nalgebra::DMatrix<f64>, m_r: &mut nalgebra::DMatrix<f64>) {
         let nt = m_tree.nrows();
         let mt = m_tree.as_slice();
