@@ -167,7 +167,7 @@ fn general_backward(model: &Model, data: &mut Data, i: usize, tau: &[f64]) {
     let p = body.parent.expect("non-root by construction");
     let x = &data.parent_from_body[i];
     data.ia[p] += x.act_mat6(&ia_a);
-    let fp = x.act_force_axis(&Force::from_vector(&pa_a), model.rot_kind(i));
+    let fp = x.act_force(&Force::from_vector(&pa_a));
     data.pa[p] += fp;
 }
 
@@ -176,7 +176,7 @@ fn general_forward(model: &Model, data: &mut Data, i: usize, a0: &Motion) -> Mot
     let body = &model.bodies()[i];
     let x = &data.parent_from_body[i];
     let a_par = match body.parent {
-        Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
+        Some(p) => x.act_inv_motion(&data.a[p]),
         None => x.act_inv_motion(a0),
     };
     let ap = (a_par + data.c[i]).to_vector();

@@ -77,9 +77,8 @@ fn general_body(model: &Model, data: &mut Data, i: usize, q: &[f64], v: Option<&
     // placement: parent_from_body = placement * X_J(q)
     let x = model.parent_from_body(i, qi);
     data.parent_from_body[i] = x;
-    let k = model.rot_kind(i);
     data.world_from_body[i] = match body.parent {
-        Some(p) => data.world_from_body[p].compose_axis(&x, k),
+        Some(p) => data.world_from_body[p].compose(&x),
         None => x,
     };
     let Some(v) = v else { return };
@@ -87,7 +86,7 @@ fn general_body(model: &Model, data: &mut Data, i: usize, q: &[f64], v: Option<&
     let vr = model.v_range(i);
     let vj = body.joint.motion(&v[vr.clone()]);
     let v_par = match body.parent {
-        Some(p) => x.act_inv_motion_axis(&data.v[p], k),
+        Some(p) => x.act_inv_motion(&data.v[p]),
         None => Motion::ZERO,
     };
     let vi = v_par + vj;
@@ -96,7 +95,7 @@ fn general_body(model: &Model, data: &mut Data, i: usize, q: &[f64], v: Option<&
     // acceleration: a_i = X_up a_parent + S qddot + v_i x S qdot
     let aj = body.joint.motion(&a[vr]);
     let a_par = match body.parent {
-        Some(p) => x.act_inv_motion_axis(&data.a[p], k),
+        Some(p) => x.act_inv_motion(&data.a[p]),
         None => Motion::ZERO,
     };
     data.a[i] = a_par + aj + body.joint.cross_joint_motion(&vi, &vj);

@@ -67,7 +67,7 @@ pub fn rnea_on_kinematics<'d>(
             LinkKind::RevAxis { sign, .. } => revolute_force::<2>(x, &fi, sign, &mut tau[link.v]),
             LinkKind::General => {
                 model.bodies()[i].joint.project_force(&fi, &mut tau[link.v..link.v + link.nv]);
-                x.act_force_axis(&fi, model.rot_kind(i))
+                x.act_force(&fi)
             }
         };
         if let Some(p) = link.parent {
@@ -111,7 +111,7 @@ fn general_acceleration(model: &Model, data: &Data, i: usize, v: &[f64], a: &[f6
     let vj = body.joint.motion(&v[vr.clone()]);
     let aj = body.joint.motion(&a[vr]);
     let a_par = match body.parent {
-        Some(p) => x.act_inv_motion_axis(&data.a[p], model.rot_kind(i)),
+        Some(p) => x.act_inv_motion(&data.a[p]),
         None => x.act_inv_motion(a0),
     };
     a_par + aj + body.joint.cross_joint_motion(&data.v[i], &vj)

@@ -1,7 +1,7 @@
 //! Joint models: transform, motion subspace and configuration maps (`jcalc` in RBDA §4.4).
 
 use crate::math::so3::{axis_angle, quat_exp, quat_log, quat_mul, quat_to_matrix, se3_v, se3_v_inv};
-use crate::math::{AxisRot, Force, Mat3, Motion, Transform, Vec3};
+use crate::math::{Force, Mat3, Motion, Planar, Transform, Vec3};
 
 /// A joint between a body and its parent. The body frame is the joint's child frame; the
 /// joint's parent frame is fixed to the parent body at the body's `placement`.
@@ -220,22 +220,12 @@ impl Joint {
 /// Rotation of a revolute joint: exact closed forms for the coordinate axes, Rodrigues otherwise.
 #[inline]
 pub fn revolute_rotation(axis: &Vec3, angle: f64) -> Mat3 {
-    let (s, c) = crate::math::sincos::sin_cos(angle);
     // about -e_k by q is about e_k by -q (the mirrored arm's axes)
-    match AxisRot::of_axis(axis) {
-        AxisRot::Z => {
-            let s = s * axis.z;
-            Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-        }
-        AxisRot::Y => {
-            let s = s * axis.y;
-            Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-        }
-        AxisRot::X => {
-            let s = s * axis.x;
-            Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
-        }
-        AxisRot::General => axis_angle(axis, angle),
+    match crate::math::coordinate_axis(axis) {
+        Some((0, sign)) => Planar::<0>::of_angle(angle, sign).matrix(),
+        Some((1, sign)) => Planar::<1>::of_angle(angle, sign).matrix(),
+        Some((_, sign)) => Planar::<2>::of_angle(angle, sign).matrix(),
+        None => axis_angle(axis, angle),
     }
 }
 

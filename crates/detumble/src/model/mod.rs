@@ -70,11 +70,9 @@ pub struct Link {
 impl Link {
     fn new(body: &Body, q: usize, v: usize, translation_only: bool) -> Link {
         let kind = match body.joint {
-            Joint::Revolute { axis } if translation_only => match crate::math::AxisRot::of_axis(&axis) {
-                crate::math::AxisRot::X => LinkKind::RevAxis { axis: 0, sign: axis.x },
-                crate::math::AxisRot::Y => LinkKind::RevAxis { axis: 1, sign: axis.y },
-                crate::math::AxisRot::Z => LinkKind::RevAxis { axis: 2, sign: axis.z },
-                crate::math::AxisRot::General => LinkKind::General,
+            Joint::Revolute { axis } if translation_only => match crate::math::coordinate_axis(&axis) {
+                Some((axis, sign)) => LinkKind::RevAxis { axis, sign },
+                None => LinkKind::General,
             },
             _ => LinkKind::General,
         };
@@ -162,15 +160,12 @@ pub struct Model {
     name: String,
     bodies: Vec<Body>,
     gravity: Vec3,
-    q_idx: Vec<usize>,
-    v_idx: Vec<usize>,
     nq: usize,
     nv: usize,
     dof_tree: DofTree,
     dof_body: Vec<usize>,
     placement_translation_only: Vec<bool>,
     massless: Vec<bool>,
-    rot_kind: Vec<crate::math::AxisRot>,
     links: Vec<Link>,
     subtree_end: Vec<usize>,
     couplings: coupling::Reduction,
@@ -209,22 +204,22 @@ impl Model {
     /// First configuration index of body `i`'s joint.
     #[inline]
     pub fn q_index(&self, i: usize) -> usize {
-        self.q_idx[i]
+        self.links[i].q
     }
     /// First velocity index of body `i`'s joint.
     #[inline]
     pub fn v_index(&self, i: usize) -> usize {
-        self.v_idx[i]
+        self.links[i].v
     }
     /// Configuration index range of body `i`'s joint.
     #[inline]
     pub fn q_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.q_idx[i]..self.q_idx[i] + self.bodies[i].joint.nq()
+        self.links[i].q..self.links[i].q + self.bodies[i].joint.nq()
     }
     /// Velocity index range of body `i`'s joint.
     #[inline]
     pub fn v_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.v_idx[i]..self.v_idx[i] + self.bodies[i].joint.nv()
+        self.links[i].v..self.links[i].v + self.links[i].nv
     }
     /// Parent degree of freedom of each DOF (the expanded parent array of RBDA §6.5).
     #[inline]
@@ -270,13 +265,6 @@ impl Model {
     #[inline]
     pub fn is_massless(&self, i: usize) -> bool {
         self.massless[i]
-    }
-
-    /// Sparsity of the rotation of [`Self::parent_from_body`] for body `i` (a revolute joint
-    /// about a coordinate axis behind a translation-only placement; general otherwise).
-    #[inline]
-    pub fn rot_kind(&self, i: usize) -> crate::math::AxisRot {
-        self.rot_kind[i]
     }
 
     /// The bodies' hot data for the dynamics passes, in body order (see [`Link`]).
@@ -559,14 +547,6 @@ impl ModelBuilder {
         let placement_translation_only: Vec<bool> =
             bodies.iter().map(|b| b.placement.rot == crate::math::Mat3::identity()).collect();
         let massless = bodies.iter().map(|b| b.inertia == crate::math::SpatialInertia::ZERO).collect();
-        let rot_kind = bodies
-            .iter()
-            .zip(&placement_translation_only)
-            .map(|(b, &t)| match b.joint {
-                Joint::Revolute { axis } if t => crate::math::AxisRot::of_axis(&axis),
-                _ => crate::math::AxisRot::General,
-            })
-            .collect();
         let links = bodies
             .iter()
             .enumerate()
@@ -576,15 +556,12 @@ impl ModelBuilder {
             name: self.name,
             bodies,
             gravity: self.gravity,
-            q_idx,
-            v_idx,
             nq,
             nv,
             dof_tree: DofTree::new(dof_parent),
             dof_body,
             placement_translation_only,
             massless,
-            rot_kind,
             links,
             subtree_end,
             couplings: coupling::Reduction::identity(0, 0),
