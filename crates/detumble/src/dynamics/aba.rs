@@ -26,15 +26,9 @@ pub fn aba<'d>(
     for (i, link) in model.links().iter().enumerate() {
         let vi = data.v[i];
         data.c[i] = match link.kind {
-            LinkKind::RevAxis { axis, sign } => {
-                let qd = sign * v[link.v];
-                let cross = |x: &Vector3<f64>| match axis {
-                    0 => Planar::<0>::cross_axis(x),
-                    1 => Planar::<1>::cross_axis(x),
-                    _ => Planar::<2>::cross_axis(x),
-                };
-                Motion::new(cross(&vi.ang) * qd, cross(&vi.lin) * qd)
-            }
+            LinkKind::RevAxis { axis: 0, sign } => Planar::<0>::cross_rate(&vi, sign * v[link.v]),
+            LinkKind::RevAxis { axis: 1, sign } => Planar::<1>::cross_rate(&vi, sign * v[link.v]),
+            LinkKind::RevAxis { sign, .. } => Planar::<2>::cross_rate(&vi, sign * v[link.v]),
             LinkKind::General => {
                 let joint = &bodies[i].joint;
                 joint.cross_joint_motion(&vi, &joint.motion(&v[model.v_range(i)]))
@@ -90,8 +84,7 @@ fn revolute_backward<const K: usize>(data: &mut Data, i: usize, link: &Link, sig
     let x = &data.parent_from_body[i];
     let r = Planar::<K>::of_matrix(&x.rot);
     data.ia[p] += x.act_mat6_planar(&r, &ia_a);
-    let lin = r.mul(&pa_a.lin);
-    data.pa[p] += Force::new(r.mul(&pa_a.ang) + x.trans.cross(&lin), lin);
+    data.pa[p] += r.force_to_parent(&x.trans, &pa_a);
 }
 
 /// Pass 3 for a revolute joint about `sign * e_K` behind a translation-only placement.
@@ -103,7 +96,7 @@ fn revolute_forward<const K: usize>(data: &mut Data, i: usize, link: &Link, sign
         Some(p) => &data.a[p],
         None => a0,
     };
-    let a_par = Motion::new(r.tr_mul(&ap.ang), r.tr_mul(&(ap.lin - x.trans.cross(&ap.ang))));
+    let a_par = r.inv_motion(&x.trans, ap);
     let mut a = a_par + data.c[i];
     let u = data.ab_u[i].column(0);
     let qdd = data.ab_dinv[i][(0, 0)] * (data.ab_uu[i][0] - u.dot(&a.to_vector()));

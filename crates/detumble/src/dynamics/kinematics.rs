@@ -49,7 +49,7 @@ fn revolute_body<const K: usize>(
     let mut vi = match link.parent {
         Some(par) => {
             let vp = &data.v[par];
-            Motion::new(r.tr_mul(&vp.ang), r.tr_mul(&(vp.lin - p.cross(&vp.ang))))
+            r.inv_motion(&p, vp)
         }
         None => Motion::ZERO,
     };
@@ -60,12 +60,11 @@ fn revolute_body<const K: usize>(
     let mut ai = match link.parent {
         Some(par) => {
             let ap = &data.a[par];
-            Motion::new(r.tr_mul(&ap.ang), r.tr_mul(&(ap.lin - p.cross(&ap.ang))))
+            r.inv_motion(&p, ap)
         }
         None => Motion::ZERO,
     };
-    ai.ang += Planar::<K>::cross_axis(&vi.ang) * qd;
-    ai.lin += Planar::<K>::cross_axis(&vi.lin) * qd;
+    ai += Planar::<K>::cross_rate(&vi, qd);
     ai.ang[K] += sign * a[link.v];
     data.a[i] = ai;
 }

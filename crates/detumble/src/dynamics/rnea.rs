@@ -95,10 +95,9 @@ fn revolute_acceleration<const K: usize>(
         Some(p) => &data.a[p],
         None => a0,
     };
-    let mut ai = Motion::new(r.tr_mul(&ap.ang), r.tr_mul(&(ap.lin - x.trans.cross(&ap.ang))));
+    let mut ai = r.inv_motion(&x.trans, ap);
     let (vi, qd) = (&data.v[i], sign * v[link.v]);
-    ai.ang += Planar::<K>::cross_axis(&vi.ang) * qd;
-    ai.lin += Planar::<K>::cross_axis(&vi.lin) * qd;
+    ai += Planar::<K>::cross_rate(vi, qd);
     ai.ang[K] += sign * a[link.v];
     ai
 }
@@ -123,6 +122,5 @@ fn general_acceleration(model: &Model, data: &Data, i: usize, v: &[f64], a: &[f6
 fn revolute_force<const K: usize>(x: &Transform, f: &Force, sign: f64, tau: &mut f64) -> Force {
     *tau = sign * f.ang[K];
     let r = Planar::<K>::of_matrix(&x.rot);
-    let lin = r.mul(&f.lin);
-    Force::new(r.mul(&f.ang) + x.trans.cross(&lin), lin)
+    r.force_to_parent(&x.trans, f)
 }

@@ -2,7 +2,7 @@
 //! skip the matrix's zeros and ones (Pinocchio's `JointRevoluteX/Y/Z` specializations), the axis
 //! fixed at compile time ([`Planar`]) so that a pass specialized for it has no branch inside.
 
-use super::{Mat3, Vec3};
+use super::{Force, Mat3, Motion, Vec3};
 
 /// The coordinate axis `K` (0 x, 1 y, 2 z) and the sign of a unit `axis` that is exactly
 /// `+-e_K`, or `None` for any other axis.
@@ -95,6 +95,27 @@ impl<const K: usize> Planar<K> {
         o
     }
 
+    /// `X^-1 m`: a motion in the parent's frame expressed in the body's, for
+    /// `parent_from_body = (r, trans)`.
+    #[inline(always)]
+    pub fn inv_motion(&self, trans: &Vec3, m: &Motion) -> Motion {
+        Motion::new(self.tr_mul(&m.ang), self.tr_mul(&(m.lin - trans.cross(&m.ang))))
+    }
+
+    /// `X f`: a force in the body's frame expressed in the parent's, for
+    /// `parent_from_body = (r, trans)`.
+    #[inline(always)]
+    pub fn force_to_parent(&self, trans: &Vec3, f: &Force) -> Force {
+        let lin = self.mul(&f.lin);
+        Force::new(self.mul(&f.ang) + trans.cross(&lin), lin)
+    }
+
+    /// `m x (w e_K)`: the velocity product of a twist `m` with a joint rate `w` about `e_K`.
+    #[inline(always)]
+    pub fn cross_rate(m: &Motion, w: f64) -> Motion {
+        Motion::new(Self::cross_axis(&m.ang) * w, Self::cross_axis(&m.lin) * w)
+    }
+
     /// `x cross e_K` for any `x` (the cross product with the rotation axis).
     #[inline(always)]
     pub fn cross_axis(x: &Vec3) -> Vec3 {
@@ -134,6 +155,22 @@ mod tests {
                     let mut e = Vec3::zeros();
                     e[K] = 1.0;
                     assert_eq!(Planar::<K>::cross_axis(v), v.cross(&e));
+                    let x = crate::math::Transform::new(r, Vec3::new(0.5, 0.1, -0.2));
+                    let m = Motion::new(*v, Vec3::new(2.0, -0.3, 0.9));
+                    let f = Force::new(*v, Vec3::new(-1.3, 0.45, 0.05));
+                    assert!(close(
+                        p.inv_motion(&x.trans, &m).to_vector().as_slice(),
+                        x.act_inv_motion(&m).to_vector().as_slice()
+                    ));
+                    assert!(close(
+                        p.force_to_parent(&x.trans, &f).to_vector().as_slice(),
+                        x.act_force(&f).to_vector().as_slice()
+                    ));
+                    let vj = Motion::new(e * 0.7, Vec3::zeros());
+                    assert!(close(
+                        Planar::<K>::cross_rate(&m, 0.7).to_vector().as_slice(),
+                        m.cross_motion(&vj).to_vector().as_slice()
+                    ));
                     n += 1;
                 }
             }
