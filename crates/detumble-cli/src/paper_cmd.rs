@@ -387,6 +387,9 @@ pub fn run_paper(args: PaperArgs) -> Result<u8> {
         commit: Some(crate::COMMIT.into()),
         timeseries: args.timeseries,
         npz_dt: args.npz_dt,
+        // each run already has a core of its own (`studies::WORKERS` at a time): a record
+        // thread per run was no faster (5.07 and 5.41 s against 5.03 and 5.19 s)
+        record_thread: false,
     };
     let results = studies::run_all(&scenarios, &args.out, &options, &PaperProgress { plots: !args.no_plots });
     let mut reports = Vec::new();

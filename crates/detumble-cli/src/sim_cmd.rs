@@ -41,6 +41,11 @@ pub struct RunArgs {
     /// `--npz-dt 0.01` keeps every record of the default record_dt).
     #[arg(long, value_name = "SECONDS")]
     npz_dt: Option<f64>,
+    /// Keep the record points on the simulation's thread. By default, on a machine with two
+    /// cores or more, they are evaluated and recorded on a second thread; the records are the
+    /// same, bit for bit (docs/performance.md).
+    #[arg(long)]
+    one_thread: bool,
 }
 
 /// Loads a scenario by built-in name or file path, with overrides. Errors name the source,
@@ -122,6 +127,7 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
         commit: Some(crate::COMMIT.into()),
         timeseries: args.timeseries,
         npz_dt: args.npz_dt,
+        record_thread: !args.one_thread && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1),
     };
     let (report, rec) = run_to_folder_with(scenario, &args.out, METRIC_WINDOW, &options, progress_bar(name, false))?;
     if !args.no_plots {

@@ -161,8 +161,10 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     let t0 = std::time::Instant::now();
     let mut next_decile = 1;
     let mut records = 0u64;
+    // the record points on a second thread where the machine has one (the same records)
+    let record_thread = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
     let result = py.detach(|| {
-        sim.run_while(&mut rec, |t| {
+        let progress = |t: f64| {
             if printing {
                 let frac = (t / duration).clamp(0.0, 1.0);
                 if frac * 10.0 >= next_decile as f64 - 1e-9 {
@@ -192,7 +194,12 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
                     }
                 }
             })
-        })
+        };
+        if record_thread {
+            sim.run_while_pipelined(&mut rec, progress)
+        } else {
+            sim.run_while(&mut rec, progress)
+        }
     });
     let wall = t0.elapsed().as_secs_f64();
     if printing && result.is_ok() {

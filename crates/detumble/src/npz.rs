@@ -1,5 +1,6 @@
 //! NumPy `.npz` archives of named 1-D float columns: a zip of one `.npy` file per column
-//! (format 1.0, little-endian `<f4` or `<f8`), deflate-compressed, with fixed timestamps so that
+//! (format 1.0, little-endian `<f4` or `<f8`), deflate-compressed where that pays (a column of
+//! noisy floats saves little and is stored as it is: [`MIN_SAVING`]), with fixed timestamps so that
 //! the same columns always give the same bytes. `np.load(path)` reads one as a dict of arrays,
 //! `pd.DataFrame(dict(np.load(path)))` as a table. [`read`] reads such archives back (stored or
 //! deflated members of 1-D `<f4`/`<f8` arrays) for tests and tools.
@@ -67,7 +68,7 @@ pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what:
     let member = |col: &Column| {
         let npy = col.npy_every(every);
         let (crc, size) = (crc32fast::hash(&npy), npy.len());
-        if level == 0 {
+        if level == 0 || !worth_deflating(&npy, level) {
             Member { method: 0, crc, size, data: npy }
         } else {
             Member { method: 8, crc, size, data: miniz_oxide::deflate::compress_to_vec(&npy, level) }
@@ -85,6 +86,28 @@ pub fn to_bytes_every(columns: &[(&str, Column)], every: usize, level: u8, what:
         }
     }
     finish_archive(out, central, columns.len(), what)
+}
+
+/// A member is deflated only if a probe of it shrinks by at least this fraction [-]: the
+/// floats of most channels are noise in their last bits and save 5 to 15 %, for most of the
+/// time an archive takes to write (measured on a 900 s run: storing the members that save
+/// under 15 % makes the archive 6 % larger and halves the deflating).
+pub const MIN_SAVING: f64 = 0.15;
+
+/// Bytes of each of a probe's three slices (start, middle, end of the member) [bytes].
+const PROBE: usize = 4096;
+
+/// Whether deflating `npy` at `level` saves at least [`MIN_SAVING`] of a probe of its start,
+/// middle and end (a member of up to four probes' size is always deflated).
+fn worth_deflating(npy: &[u8], level: u8) -> bool {
+    let n = npy.len();
+    if n <= 4 * PROBE {
+        return true;
+    }
+    let mid = n / 2;
+    let probe = [&npy[..PROBE], &npy[mid..mid + PROBE], &npy[n - PROBE..]].concat();
+    let packed = miniz_oxide::deflate::compress_to_vec(&probe, level);
+    (packed.len() as f64) <= (1.0 - MIN_SAVING) * probe.len() as f64
 }
 
 /// One archive member before its headers.
@@ -272,6 +295,31 @@ mod tests {
         let back = parse(&bytes).unwrap();
         assert_eq!(back[0].1, a.iter().step_by(3).copied().collect::<Vec<_>>());
         assert_eq!(back[0].1.len(), 334);
+    }
+
+    #[test]
+    fn noise_is_stored_and_smooth_columns_are_deflated() {
+        // 20,000 f32 of a hashed sequence (random sign, mantissa and one of 64 exponents: noise
+        // in 30 of 32 bits) and of a slow ramp
+        let noise: Vec<f32> = (0..20_000u64)
+            .map(|k| {
+                let h = (k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 16) as u32;
+                let exponent = 100 + ((k.wrapping_mul(0xD6E8_FEB8_6659_FD93) >> 58) as u32);
+                f32::from_bits((h & 0x807f_ffff) | (exponent << 23))
+            })
+            .collect();
+        let ramp: Vec<f32> = (0..20_000).map(|k| (k / 100) as f32).collect();
+        let cols = [("noise", Column::F32(&noise)), ("ramp", Column::F32(&ramp))];
+        let bytes = to_bytes(&cols, 1, Path::new("x")).unwrap();
+        // zip local headers: method at offset 8 of each (0 stored, 8 deflated)
+        let methods: Vec<u16> = (0..bytes.len() - 4)
+            .filter(|&i| bytes[i..i + 4] == 0x0403_4b50u32.to_le_bytes())
+            .map(|i| u16::from_le_bytes([bytes[i + 8], bytes[i + 9]]))
+            .collect();
+        assert_eq!(methods, [0, 8], "noise stored, the ramp deflated");
+        let back = parse(&bytes).unwrap();
+        assert!(back[0].1.iter().zip(&noise).all(|(x, y)| *x == f64::from(*y)));
+        assert!(back[1].1.iter().zip(&ramp).all(|(x, y)| *x == f64::from(*y)));
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The simulation's hot loop allocates nothing after set-up: a counting global allocator around
 //! `Simulation::step` (the three controllers, contact active, all three following modes) and
-//! `Recorder::push` (columns and the report's replay frames preallocated for the run). One test per binary: the counter is
-//! global.
+//! `Recorder::push` (columns and the report's replay frames preallocated for the run), and a
+//! run with its records on a second thread. One test per binary: the counter is global.
 
 use detumble::control::reference::Following;
 use detumble::sim::record::Recorder;
@@ -134,5 +134,31 @@ fn stepping_and_recording_allocate_nothing() {
             );
         }
         assert_eq!(n, 0, "non-tip contact (supervisor {supervisor}): {n} allocations");
+    }
+    // records on a second thread (`Simulation::run_while_pipelined`): counted on both threads
+    // (the counter is global) between the records at 6 s and 16 s, with contact from ~2.5 s
+    // (the threads' set-up and their first waits come before)
+    for kind in [ControllerKind::Ppasmc, ControllerKind::ComputedTorque] {
+        let mut sc = Scenario::default();
+        sc.control.law = detumble::control::ControlLaw::default_for(kind);
+        sc.duration = 18.0;
+        sc.effector.schedule = [0.0, 2.0];
+        let mut sim = Simulation::new(sc).unwrap();
+        assert!(sim.records_pipelined());
+        let mut rec = Recorder::new(&sim).with_replay(&sim, 40.0);
+        let (mut before, mut after) = (None, None);
+        sim.run_while_pipelined(&mut rec, |t| {
+            if t >= 6.0 && before.is_none() {
+                before = Some(ALLOCS.load(Ordering::SeqCst));
+            }
+            if t >= 16.0 && after.is_none() {
+                after = Some(ALLOCS.load(Ordering::SeqCst));
+            }
+            true
+        })
+        .unwrap();
+        let n = after.unwrap() - before.unwrap();
+        assert!(rec.column("tip1_gap").unwrap().iter().any(|g| *g < 0.0), "{kind:?}: no contact");
+        assert_eq!(n, 0, "{kind:?}, records pipelined: {n} allocations in 10 s");
     }
 }

@@ -93,7 +93,7 @@ impl ContactRecord {
 }
 
 /// Per-tip contact history, owned by the caller.
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct ContactMemory {
     /// Approach speed at the start of the current contact [m/s] (0 when separated).
     pub impact_speed: Vec<f64>,
@@ -103,6 +103,25 @@ pub struct ContactMemory {
     pub deflection_rate: Vec<Vec3>,
     /// Whether each tip was slipping at the last step (stick-slip law).
     pub slipping: Vec<bool>,
+}
+
+impl Clone for ContactMemory {
+    fn clone(&self) -> Self {
+        ContactMemory {
+            impact_speed: self.impact_speed.clone(),
+            deflection: self.deflection.clone(),
+            deflection_rate: self.deflection_rate.clone(),
+            slipping: self.slipping.clone(),
+        }
+    }
+
+    /// Field by field, so that a copy into memory of the same size allocates nothing.
+    fn clone_from(&mut self, source: &Self) {
+        self.impact_speed.clone_from(&source.impact_speed);
+        self.deflection.clone_from(&source.deflection);
+        self.deflection_rate.clone_from(&source.deflection_rate);
+        self.slipping.clone_from(&source.slipping);
+    }
 }
 
 impl ContactMemory {

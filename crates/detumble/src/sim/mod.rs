@@ -27,6 +27,8 @@ mod access;
 mod arm_dynamics;
 mod shapes;
 pub mod supervisor;
+mod run;
+mod pipeline;
 
 pub use external::{ExternalController, Observation};
 pub use observer::Observer;
@@ -330,63 +332,6 @@ impl Simulation {
         }
         self.supervise();
         Ok(())
-    }
-
-    /// Runs to the scenario's end (or its stop rule), showing the state every `record_dt` to
-    /// `observer` and calling `progress(t)` at each record. On divergence the observer has seen
-    /// everything up to the failure and the error is returned.
-    pub fn run(
-        &mut self,
-        observer: &mut dyn Observer,
-        mut progress: impl FnMut(f64),
-    ) -> std::result::Result<StopReason, SimError> {
-        let stop = self.run_while(observer, |t| {
-            progress(t);
-            true
-        })?;
-        Ok(stop.unwrap_or(StopReason::Duration))
-    }
-
-    /// [`Simulation::run`] that can be stopped: after each record `progress(t)` returns whether
-    /// to go on; `Ok(None)` when it stopped the run (e.g. on an interrupt).
-    pub fn run_while(
-        &mut self,
-        observer: &mut dyn Observer,
-        mut progress: impl FnMut(f64) -> bool,
-    ) -> std::result::Result<Option<StopReason>, SimError> {
-        let sc = &self.setup.scenario;
-        let total = (sc.duration / sc.dt).round() as u64;
-        let per_record = self.setup.control_every * self.setup.record_every;
-        while self.plant.steps < total {
-            if self.plant.steps.is_multiple_of(per_record) {
-                self.step_recording(Some(&mut *observer))?;
-                if !progress(self.plant.t) {
-                    return Ok(None);
-                }
-                // the supervisor acts at every step; a finished release stops at a record
-                match self.supervisor.phase() {
-                    supervisor::Phase::Released { trigger, t, separated } => {
-                        return Ok(Some(StopReason::Released { reason: trigger, t, separated }));
-                    }
-                    supervisor::Phase::Releasing { .. } => continue,
-                    supervisor::Phase::Watching => {}
-                }
-                if let Some(w) = self.setup.scenario.stop_omega_deg {
-                    if self.target_omega_world().norm().to_degrees() < w {
-                        return Ok(Some(StopReason::Detumbled));
-                    }
-                }
-            } else {
-                self.step()?;
-            }
-        }
-        // the duration ran out during a release: a release all the same
-        Ok(Some(match self.supervisor.phase() {
-            supervisor::Phase::Releasing { trigger, t } => {
-                StopReason::Released { reason: trigger, t, separated: false }
-            }
-            _ => StopReason::Duration,
-        }))
     }
 }
 

@@ -221,6 +221,11 @@ pub struct RunOptions {
     /// scenario's `record_dt`; `None`: [`DEFAULT_NPZ_DT`]. The CSV and the in-memory recorder
     /// (figures, metrics) always have every `record_dt`.
     pub npz_dt: Option<f64>,
+    /// Evaluate the record points and record them on a second thread
+    /// ([`Simulation::run_while_pipelined`]: the same records, bit for bit, and about a fifth
+    /// less work on the simulation's thread) where the run allows it; off by default, for
+    /// callers that already run one simulation per core (sweeps, `paper`).
+    pub record_thread: bool,
 }
 
 /// Default sample period of `timeseries.npz` \[s\] (25 Hz: a 900 s run in about 10 MB).
@@ -264,7 +269,15 @@ pub fn run_to_folder_with(
         rec = rec.with_replay(&sim, rate);
     }
     let t0 = std::time::Instant::now();
-    let result = sim.run(&mut rec, |t| progress(t, duration));
+    let result = if options.record_thread {
+        sim.run_while_pipelined(&mut rec, |t| {
+            progress(t, duration);
+            true
+        })
+        .map(|stop| stop.unwrap_or(StopReason::Duration))
+    } else {
+        sim.run(&mut rec, |t| progress(t, duration))
+    };
     let wall = t0.elapsed().as_secs_f64();
     rec.flush().map_err(|e| io(e, &csv_path))?;
     if format.npz() {

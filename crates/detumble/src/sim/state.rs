@@ -63,36 +63,58 @@ pub struct SimState {
 impl Simulation {
     /// The current state (a copy).
     pub fn state(&self) -> SimState {
-        SimState {
-            t: self.plant.t,
-            steps: self.plant.steps,
-            q: self.plant.q.clone(),
-            v: self.plant.v.clone(),
-            qt: self.plant.qt,
-            vt: self.plant.vt,
+        let mut s = SimState {
+            t: 0.0,
+            steps: 0,
+            q: vec![0.0; self.plant.q.len()],
+            v: vec![0.0; self.plant.v.len()],
+            qt: [0.0; 7],
+            vt: [0.0; 6],
             arms: self
                 .ctl
                 .arms
                 .iter()
-                .map(|a| {
-                    let mut controller = vec![0.0; a.controller.internal_len()];
-                    a.controller.internal_state(&mut controller);
-                    ArmState {
-                        impedance: [a.impedance.dx, a.impedance.dx_dot, a.impedance.dx_ddot],
-                        force_filtered: a.force_filtered,
-                        force_rate: a.force_rate,
-                        controller,
-                        clamp_events: a.controller.clamp_events(),
-                        command: a.command,
-                        reference: a.reference.map(|(x, xd, xdd)| [x, xd, xdd]),
-                        error: a.error,
-                        full_ref: a.full_ref,
-                    }
+                .map(|a| ArmState {
+                    impedance: [0.0; 3],
+                    force_filtered: 0.0,
+                    force_rate: 0.0,
+                    controller: vec![0.0; a.controller.internal_len()],
+                    clamp_events: 0,
+                    command: [0.0; 8],
+                    reference: [[0.0; 3]; 8],
+                    error: [0.0; 8],
+                    full_ref: [0.0; 7],
                 })
                 .collect(),
             memory: self.plant.memory.clone(),
-            contact_mask: self.plant.contact_mask,
+            contact_mask: 0,
+        };
+        self.state_into(&mut s);
+        s
+    }
+
+    /// [`Simulation::state`] into `s`, which must have its shape (as made by `state`): no
+    /// allocation (the record thread's copies, `pipeline.rs`).
+    pub(crate) fn state_into(&self, s: &mut SimState) {
+        s.t = self.plant.t;
+        s.steps = self.plant.steps;
+        s.q.copy_from_slice(&self.plant.q);
+        s.v.copy_from_slice(&self.plant.v);
+        s.qt = self.plant.qt;
+        s.vt = self.plant.vt;
+        for (o, a) in s.arms.iter_mut().zip(&self.ctl.arms) {
+            o.impedance = [a.impedance.dx, a.impedance.dx_dot, a.impedance.dx_ddot];
+            o.force_filtered = a.force_filtered;
+            o.force_rate = a.force_rate;
+            a.controller.internal_state(&mut o.controller);
+            o.clamp_events = a.controller.clamp_events();
+            o.command = a.command;
+            o.reference = a.reference.map(|(x, xd, xdd)| [x, xd, xdd]);
+            o.error = a.error;
+            o.full_ref = a.full_ref;
         }
+        s.memory.clone_from(&self.plant.memory);
+        s.contact_mask = self.plant.contact_mask;
     }
 
     /// Sets the state (as taken by [`Simulation::state`], possibly edited) and restarts the
@@ -149,7 +171,15 @@ impl Simulation {
                 reason: format!("t = {} s does not match steps * dt = {} * {} s = {t} s", s.t, s.steps, dt),
             });
         }
-        self.plant.t = t;
+        self.load_state(s);
+        self.integrator.restart();
+        Ok(())
+    }
+
+    /// Sets the state from `s` (of the shape [`Simulation::state`] makes, its time `steps *
+    /// dt`) without checking it and without touching the integrator's history; no allocation.
+    pub(crate) fn load_state(&mut self, s: &SimState) {
+        self.plant.t = s.steps as f64 * self.setup.scenario.dt;
         self.plant.steps = s.steps;
         self.plant.q.copy_from_slice(&s.q);
         self.plant.v.copy_from_slice(&s.v);
@@ -170,7 +200,5 @@ impl Simulation {
         }
         self.plant.memory.clone_from(&s.memory);
         self.plant.contact_mask = s.contact_mask;
-        self.integrator.restart();
-        Ok(())
     }
 }
