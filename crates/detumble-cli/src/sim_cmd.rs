@@ -127,7 +127,7 @@ pub fn run_run(args: RunArgs) -> Result<u8> {
         commit: Some(crate::COMMIT.into()),
         timeseries: args.timeseries,
         npz_dt: args.npz_dt,
-        record_thread: !args.one_thread && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1),
+        record_thread: !args.one_thread,
     };
     let (report, rec) = run_to_folder_with(scenario, &args.out, METRIC_WINDOW, &options, progress_bar(name, false))?;
     if !args.no_plots {

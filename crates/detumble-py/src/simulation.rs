@@ -161,8 +161,6 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
     let t0 = std::time::Instant::now();
     let mut next_decile = 1;
     let mut records = 0u64;
-    // the record points on a second thread where the machine has one (the same records)
-    let record_thread = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
     let result = py.detach(|| {
         let progress = |t: f64| {
             if printing {
@@ -195,11 +193,8 @@ fn run_sim(py: Python<'_>, inner: &mut Inner, progress: Option<&Bound<'_, PyAny>
                 }
             })
         };
-        if record_thread {
-            sim.run_while_pipelined(&mut rec, progress)
-        } else {
-            sim.run_while(&mut rec, progress)
-        }
+        // the record points on a second thread where the machine has one (the same records)
+        sim.run_while_pipelined(&mut rec, progress)
     });
     let wall = t0.elapsed().as_secs_f64();
     if printing && result.is_ok() {

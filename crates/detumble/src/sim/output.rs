@@ -223,7 +223,7 @@ pub struct RunOptions {
     pub npz_dt: Option<f64>,
     /// Evaluate the record points and record them on a second thread
     /// ([`Simulation::run_while_pipelined`]: the same records, bit for bit, and about a fifth
-    /// less work on the simulation's thread) where the run allows it; off by default, for
+    /// less work on the simulation's thread) where the run and the machine allow it; off by default, for
     /// callers that already run one simulation per core (sweeps, `paper`).
     pub record_thread: bool,
 }
@@ -269,15 +269,17 @@ pub fn run_to_folder_with(
         rec = rec.with_replay(&sim, rate);
     }
     let t0 = std::time::Instant::now();
-    let result = if options.record_thread {
-        sim.run_while_pipelined(&mut rec, |t| {
-            progress(t, duration);
-            true
-        })
-        .map(|stop| stop.unwrap_or(StopReason::Duration))
-    } else {
-        sim.run(&mut rec, |t| progress(t, duration))
+    let progress = |t| {
+        progress(t, duration);
+        true
     };
+    let result = if options.record_thread {
+        sim.run_while_pipelined(&mut rec, progress)
+    } else {
+        sim.run_while(&mut rec, progress)
+    }
+    // (progress never stops the run)
+    .map(|stop| stop.unwrap_or(StopReason::Duration));
     let wall = t0.elapsed().as_secs_f64();
     rec.flush().map_err(|e| io(e, &csv_path))?;
     if format.npz() {

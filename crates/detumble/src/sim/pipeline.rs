@@ -130,7 +130,8 @@ impl Simulation {
     }
 
     /// [`Simulation::run_while`] with the evaluations at the record points and `observer` on a
-    /// second thread, when [`Simulation::records_pipelined`] (otherwise it is `run_while`). The
+    /// second thread, when [`Simulation::records_pipelined`] and the machine has two cores or
+    /// more (otherwise it is `run_while`). The
     /// observer sees the same states, bit for bit, in the same order; `progress` runs on the
     /// calling thread after each record step. The returned result is `run_while`'s: an error
     /// of the evaluation at a record point (a non-finite command) comes before any later one
@@ -142,7 +143,8 @@ impl Simulation {
         observer: &mut O,
         progress: impl FnMut(f64) -> bool,
     ) -> Result<Option<StopReason>, SimError> {
-        if !self.records_pipelined() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if !self.records_pipelined() || cores < 2 {
             return self.run_while(observer, progress);
         }
         let Ok(mut shadow) = Simulation::new(self.setup.scenario.clone()) else {

@@ -15,7 +15,7 @@ use crate::contact::ContactMemory;
 use crate::error::{Error, Result};
 
 /// Per-arm control state (the 8 controlled coordinates: joints 1-7 \[rad\], the drive `x_c` \[m\]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct ArmState {
     /// Impedance adjustment `(dx [m], dx_dot [m/s], dx_ddot [m/s^2])`.
     pub impedance: [f64; 3],
@@ -38,7 +38,7 @@ pub struct ArmState {
 }
 
 /// The whole state of a [`Simulation`] between two plant steps.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct SimState {
     /// Simulated time \[s\] (always `steps * dt`).
     pub t: f64,
@@ -64,30 +64,13 @@ impl Simulation {
     /// The current state (a copy).
     pub fn state(&self) -> SimState {
         let mut s = SimState {
-            t: 0.0,
-            steps: 0,
             q: vec![0.0; self.plant.q.len()],
             v: vec![0.0; self.plant.v.len()],
-            qt: [0.0; 7],
-            vt: [0.0; 6],
-            arms: self
-                .ctl
-                .arms
-                .iter()
-                .map(|a| ArmState {
-                    impedance: [0.0; 3],
-                    force_filtered: 0.0,
-                    force_rate: 0.0,
-                    controller: vec![0.0; a.controller.internal_len()],
-                    clamp_events: 0,
-                    command: [0.0; 8],
-                    reference: [[0.0; 3]; 8],
-                    error: [0.0; 8],
-                    full_ref: [0.0; 7],
-                })
+            arms: (self.ctl.arms.iter())
+                .map(|a| ArmState { controller: vec![0.0; a.controller.internal_len()], ..Default::default() })
                 .collect(),
             memory: self.plant.memory.clone(),
-            contact_mask: 0,
+            ..Default::default()
         };
         self.state_into(&mut s);
         s
