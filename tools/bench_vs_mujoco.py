@@ -4,9 +4,9 @@ invocation.
 
 detumble: `detumble run sim2_smc --no-plots` (the paper robot, 22 DOF, six frictional tip
 contacts, continuous control, recording at 100 Hz), wall time of the whole command: at the
-default step (BDF3, 5 ms, third order), and at MuJoCo's 1 ms with the second-order BDF2
-(`--set integrator="bdf2"`), so that the ratio is given both per simulated second at each
-tool's step and at the same step count.
+default step (`bdf_steady`: BDF3 at 5 ms, 10 ms while the grip is steady; third order), and
+at MuJoCo's 1 ms with the second-order BDF2 (`--set integrator="bdf2"`), so that the ratio is
+given both per simulated second at each tool's step and at the same step count.
 
 MuJoCo 4.0 (PyPI `mujoco`): `models/dual_arm_contact.xml`, the anchors' representative 28-DOF
 dual-arm free-flyer with six sphere tips touching a free 500 kg box (it is NOT the paper
@@ -80,7 +80,7 @@ def main():
     print(f"  mj_step Euler: {euler:6.1f} s per 900 s simulated (measured over {args.steps} steps, best of 3)")
     print(f"  mj_step RK4:   {rk4:6.1f} s per 900 s simulated (measured over {args.steps // 4} steps, best of 3)")
     print(f"detumble run sim2_smc (900 s, 22 DOF, 6 tip contacts, controllers, default outputs):")
-    print(f"  default (BDF3, 5 ms): {ours_default:6.1f} s wall")
+    print(f"  default (bdf_steady): {ours_default:6.1f} s wall")
     print(f"  BDF2 at 1 ms:         {ours_1ms:6.1f} s wall")
     print(f"ratio detumble / MuJoCo Euler = {ours_default / euler:.2f} (default), {ours_1ms / euler:.2f} (BDF2, 1 ms); "
           f"/ MuJoCo RK4 = {ours_default / rk4:.2f}, {ours_1ms / rk4:.2f}")

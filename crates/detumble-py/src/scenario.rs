@@ -198,8 +198,8 @@ impl PyScenario {
         self.inner.dt
     }
 
-    /// Integrator (``bdf3``, ``bdf2``, ``bdf4``, ``rosenbrock2``, ``linearly_implicit``, ``rk4``,
-    /// ``semi_implicit_euler``).
+    /// Integrator (``bdf_steady``, the default; ``bdf3``, ``bdf2``, ``bdf4``, ``rosenbrock2``,
+    /// ``linearly_implicit``, ``rk4``, ``semi_implicit_euler``).
     #[getter]
     fn integrator(&self, py: Python<'_>) -> PyResult<String> {
         self.get(py, "integrator")?.extract()

@@ -302,8 +302,9 @@ impl PySimulation {
         Ok(self.lock()?.controller.as_ref().map(|c| c.clone_ref(py)))
     }
 
-    /// Takes ``n`` plant steps (``n * dt`` seconds). Raises ``DivergenceError`` when a state
-    /// becomes non-finite or the mass matrix singular.
+    /// Takes ``n`` plant steps (``n * dt`` seconds; ``bdf_steady`` steps as ``bdf3`` here, its
+    /// coarse steps are ``run``'s). Raises ``DivergenceError`` when a state becomes non-finite or
+    /// the mass matrix singular.
     #[pyo3(signature = (n = 1))]
     fn step(&self, py: Python<'_>, n: u64) -> PyResult<()> {
         let mut g = self.lock()?;
@@ -378,8 +379,8 @@ impl PySimulation {
     }
 
     /// Sets the state from a dict as ``state()`` returns it (every key needed; arrays of the
-    /// same shapes). The round trip is exact; the multistep (``bdf3``, ``bdf2``) history restarts.
-    /// Wrong shapes raise ``ShapeError``, non-finite values ``InputError``.
+    /// same shapes). The round trip is exact; the multistep (``bdf_steady``, ``bdf3``, ``bdf2``)
+    /// history restarts. Wrong shapes raise ``ShapeError``, non-finite values ``InputError``.
     fn set_state(&self, py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<()> {
         let mut g = self.lock()?;
         let cur = g.sim.state();

@@ -5,7 +5,8 @@
 //! any difference on the way would reach.
 //!
 //! The cases cover what the shadow simulation on the second thread must reproduce: contact
-//! with each built-in controller (the computed-torque one reads the dynamics), funnel clamps
+//! with each built-in controller (the computed-torque one reads the dynamics) under the
+//! default `bdf_steady` with its coarse steps (whose count each record point compares), funnel clamps
 //! (whose counters the record evaluation advances and the serial step puts back), a supervisor
 //! release (its plan is copied to the shadow), a non-tip contact (rough steps of ROS2 substeps,
 //! the shapes' tallies), a divergence (the error and the records up to it), and the cases that
@@ -30,7 +31,8 @@ impl Observer for Probe {
         self.rec.observe(sim);
         let sliding: Vec<&[f64]> = (0..2).map(|a| sim.controller(a).sliding()).collect();
         self.seen.push(format!(
-            "{:?} {:?} {:?} {:?} {:?} {:?}",
+            "{} {:?} {:?} {:?} {:?} {:?} {:?}",
+            sim.coarse_steps(),
             sim.state(),
             sim.shape_records(),
             sim.non_tip_contacts(),
@@ -99,10 +101,18 @@ fn any_contact(rec: &Recorder) -> bool {
 
 #[test]
 fn each_controller_with_contact_records_the_same() {
+    struct Nothing;
+    impl Observer for Nothing {
+        fn observe(&mut self, _: &Simulation) {}
+    }
     for kind in [ControllerKind::Smc, ControllerKind::Ppasmc, ControllerKind::ComputedTorque] {
         let (r, rec, _) = same_both_ways(&format!("{kind:?}"), &short(kind, 8.0), true);
         assert_eq!(r.unwrap(), Some(StopReason::Duration));
         assert!(any_contact(&rec), "{kind:?}: the comparison covers contact");
+        // and the default's coarse steps (their count is in each record's line above)
+        let mut sim = Simulation::new(short(kind, 8.0)).unwrap();
+        sim.run(&mut Nothing, |_| {}).unwrap();
+        assert!(sim.coarse_steps() > 100, "{kind:?}: {} coarse steps", sim.coarse_steps());
     }
 }
 

@@ -135,9 +135,9 @@ fn stepping_and_recording_allocate_nothing() {
         }
         assert_eq!(n, 0, "non-tip contact (supervisor {supervisor}): {n} allocations");
     }
-    // records on a second thread (`Simulation::run_while_pipelined`): counted on both threads
-    // (the counter is global) between the records at 6 s and 16 s, with contact from ~2.5 s
-    // (the threads' set-up and their first waits come before)
+    // records on a second thread (`Simulation::run_while_pipelined`), with the run loop's
+    // coarse steps: counted on both threads (the counter is global) between the records at 6 s
+    // and 16 s, with contact from ~2.5 s (the threads' set-up and their first waits come before)
     for kind in [ControllerKind::Ppasmc, ControllerKind::ComputedTorque] {
         let mut sc = Scenario::default();
         sc.control.law = detumble::control::ControlLaw::default_for(kind);
@@ -159,6 +159,8 @@ fn stepping_and_recording_allocate_nothing() {
         .unwrap();
         let n = after.unwrap() - before.unwrap();
         assert!(rec.column("tip1_gap").unwrap().iter().any(|g| *g < 0.0), "{kind:?}: no contact");
+        // the default `bdf_steady` took its coarse steps in the grip (10 ms each: > 5 of 10 s)
+        assert!(sim.coarse_steps() > 500, "{kind:?}: {} coarse steps", sim.coarse_steps());
         assert_eq!(n, 0, "{kind:?}, records pipelined: {n} allocations in 10 s");
     }
 }

@@ -102,14 +102,15 @@ fn table5_change(a: &metrics::Summary, b: &metrics::Summary) -> (f64, String) {
     worst
 }
 
-/// The full 900 s Simulation-2 run at the default step (BDF3, 5 ms) against the same run at
-/// half the step, and against the second-order BDF2 at 1 ms (the default before BDF3, and
-/// what the paper's numbers in `docs/reproduction.md` were first reproduced with). Step
+/// The full 900 s Simulation-2 run at the default step (`bdf_steady`, 5 ms) against the same
+/// run at half the step, and against the second-order BDF2 at 1 ms (the default before BDF3,
+/// and what the paper's numbers in `docs/reproduction.md` were first reproduced with). Step
 /// halving moves every Table 5 metric by less than 1 %; BDF2 at 1 ms is within 0.5 % (the
-/// speed issue's acceptance bound: BDF2's own error at 1 ms is up to 0.24 %, measured against
-/// BDF4 at 0.5 ms). Measured at the commit of this test: halving 0.10 % (PPASMC, displacement
-/// range), 0.008 % (SMC); against BDF2 0.39 % (PPASMC, the joint-5 error mean), 0.005 % (SMC).
-/// Window 400-500 s.
+/// speed issue's acceptance bound: BDF2's own error at 1 ms is up to 0.35 %, measured against
+/// BDF3 at 2.5 ms). Measured at the commit of `bdf_steady`: halving 0.14 % (PPASMC, the joint-7
+/// error mean), 0.066 % (SMC, displacement range); against BDF2 0.49 % (PPASMC, the joint-7
+/// error mean), 0.075 % (SMC). Under `bdf3` at 5 ms they were 0.10 %, 0.008 %, 0.39 % and
+/// 0.005 %. Window 400-500 s.
 fn table5_converges(name: &str) {
     let a = builtin(name);
     assert_eq!(a.dt, Scenario::default().dt, "the test is meant for the default step");
@@ -145,11 +146,11 @@ fn table5_smc_converges() {
 
 #[test]
 fn the_default_and_rosenbrock_agree() {
-    // two different methods (the default three-step BDF3 at 5 ms, the one-step ROS2 at the
-    // 1 ms its accuracy was measured at) on the same 200 s of Simulation 2 (contact from 20 s):
+    // two different methods (the default `bdf_steady` at 5 ms, the one-step ROS2 at the 1 ms
+    // its accuracy was measured at) on the same 200 s of Simulation 2 (contact from 20 s):
     // their Table 5 metrics agree within the 1 % that step halving is held to (measured at the
-    // commit of this test: 0.43 % PPASMC, the joint-4 error mean; 0.26 % SMC, the tip-distance
-    // range). Window 150-200 s.
+    // commit of `bdf_steady`: 0.37 % PPASMC, the joint-4 error mean; 0.26 % SMC, the
+    // tip-distance range; under `bdf3` 0.43 % and 0.26 %). Window 150-200 s.
     for name in ["sim2_ppasmc", "sim2_smc"] {
         let mut a = builtin(name);
         a.duration = 200.0;
@@ -260,4 +261,102 @@ fn the_bdf_methods_converge_at_their_order() {
     for k in 0..3 {
         assert!(e4[k] < e3[k], "bdf4 less accurate than bdf3: {e4:?} vs {e3:?}");
     }
+}
+
+/// `bdf_steady` on the smooth stretch of the test above, run by the run loop (which takes its
+/// coarse steps; `Simulation::step` never does): the first 2 s of Simulation 2, no contact, the
+/// tips far from the face. Most of the time is covered by coarse steps (BDF3 at `2 dt` on
+/// every other state of the history), and the end state's error against BDF4 at a sixteenth
+/// of the coarsest step falls at third order from 10 to 2.5 ms (measured 2.99; required:
+/// within 0.3 of it, as for `bdf3`). Its error at `dt` is that of `bdf3` at `2 dt`, the coarse
+/// step's length, within 50 % (measured 1.10, 1.09 and 0.73 times), and above `bdf3`'s at `dt`.
+#[test]
+fn bdf_steady_takes_coarse_steps_and_converges_at_third_order() {
+    use detumble::sim::IntegratorKind::{Bdf3, Bdf4, BdfSteady};
+    struct Nothing;
+    impl detumble::sim::Observer for Nothing {
+        fn observe(&mut self, _: &Simulation) {}
+    }
+    let end_state = |integrator, dt: f64, by_run_loop: bool| {
+        let sc = Scenario { integrator, dt, duration: 2.0, record_dt: 0.04, ..Default::default() };
+        let mut sim = Simulation::new(sc).unwrap();
+        if by_run_loop {
+            sim.run(&mut Nothing, |_| {}).unwrap();
+        } else {
+            for _ in 0..(2.0 / dt).round() as usize {
+                sim.step().unwrap();
+            }
+        }
+        assert!((sim.t() - 2.0).abs() < 1e-9 && sim.steps() == (2.0 / dt).round() as u64);
+        assert!(sim.records().iter().all(|r| !r.in_contact), "contact in the smooth stretch");
+        (sim.coarse_steps(), [sim.q(), sim.v()].concat())
+    };
+    let (_, reference) = end_state(Bdf4, 1e-2 / 16.0, false);
+    let error = |x: &[f64]| x.iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    let dts = [1e-2, 5e-3, 2.5e-3];
+    let mut steady = Vec::new();
+    for &dt in &dts {
+        let (coarse, x) = end_state(BdfSteady, dt, true);
+        let steps = (2.0 / dt).round() as u64;
+        assert!(2 * coarse > steps * 9 / 10, "dt {dt}: {coarse} coarse steps cover under 90 % of {steps}");
+        steady.push(error(&x));
+        // the same run stepped by `Simulation::step` is bdf3's, bit for bit
+        let (none, by_step) = end_state(BdfSteady, dt, false);
+        assert_eq!((none, &by_step), (0, &end_state(Bdf3, dt, false).1), "dt {dt}");
+    }
+    // over both halvings at once: the step at which the coarse steps begin (after six of
+    // `dt`) moves with `dt`, so one halving alone wobbles about the order (measured 2.49, 3.50)
+    let p = (steady[0] / steady[2]).log2() / 2.0;
+    assert!(p > 2.7, "bdf_steady: observed order {p:.2} (errors {steady:?})");
+    for (k, &dt) in dts.iter().enumerate() {
+        let (at_dt, at_2dt) = (error(&end_state(Bdf3, dt, false).1), error(&end_state(Bdf3, 2.0 * dt, false).1));
+        eprintln!("dt {dt}: bdf_steady {:e}, bdf3 {at_dt:e}, bdf3 at 2 dt {at_2dt:e}", steady[k]);
+        assert!(
+            steady[k] > at_dt && steady[k] < 1.5 * at_2dt,
+            "dt {dt}: {} against bdf3's {at_dt:e} .. {at_2dt:e}",
+            steady[k]
+        );
+    }
+}
+
+/// The coarse steps of `bdf_steady` keep off every approach: over 12 s of Simulation 2 with
+/// the tips reaching the face at ~2.5 s, no interval between records that held a coarse step
+/// began with a free tip or a non-tip shape nearer the target than
+/// `COARSE_CLEARANCE` (the records' gaps, of the state itself, against the step's decision on
+/// the last evaluation, of the extrapolated state: 10 % slack for the difference), or with the
+/// supervisor not quiet; and once the grip holds (6-12 s) at least 90 % of the time is covered
+/// by coarse steps.
+#[test]
+fn bdf_steady_keeps_coarse_steps_off_the_approach() {
+    use detumble::sim::COARSE_CLEARANCE;
+    struct Log(Vec<(f64, u64, f64, bool)>);
+    impl detumble::sim::Observer for Log {
+        fn observe(&mut self, sim: &Simulation) {
+            let free = sim.records().iter().chain(sim.shape_records()).filter(|r| !r.in_contact);
+            let nearest = free.map(|r| r.gap).fold(f64::INFINITY, f64::min);
+            self.0.push((sim.t(), sim.coarse_steps(), nearest, sim.supervisor().quiet()));
+        }
+    }
+    let mut sc = short(ControllerKind::Ppasmc, 12.0);
+    sc.integrator = detumble::sim::IntegratorKind::BdfSteady;
+    let mut sim = Simulation::new(sc).unwrap();
+    let mut log = Log(Vec::new());
+    sim.run(&mut log, |_| {}).unwrap();
+    assert!(sim.records().iter().all(|r| r.in_contact), "the grip holds at the end");
+    let mut approach = 0;
+    for w in log.0.windows(2) {
+        let ((t, c0, gap, quiet), (_, c1, _, _)) = (w[0], w[1]);
+        if c1 > c0 {
+            assert!(
+                gap > 0.9 * COARSE_CLEARANCE && quiet,
+                "coarse step at t = {t} s: nearest free gap {gap} m, quiet {quiet}"
+            );
+        } else if gap < COARSE_CLEARANCE {
+            approach += 1;
+        }
+    }
+    assert!(approach > 0, "the approach was never stepped finely");
+    let at = |t: f64| log.0.iter().find(|r| r.0 >= t - 1e-9).unwrap().1;
+    let covered = 2.0 * (at(12.0 - 0.01) - at(6.0)) as f64 * 5e-3;
+    assert!(covered > 0.9 * 6.0, "coarse steps cover {covered} s of 6 s of grip");
 }

@@ -284,3 +284,31 @@ fn violent_releases_do_not_diverge_at_the_default_step() {
         }
     }
 }
+
+/// While the funnel clamps (PPASMC with a 1 % margin: clamps from first contact until the
+/// clamp-rate trigger releases the grip), `bdf_steady` keeps to steps of `dt`: a coarse step
+/// needs a step without a clamp before it. Over the clamping stretch (first contact to the
+/// release, 2 s) coarse steps cover under a tenth of the time: measured none, and 0.58 s
+/// without that condition.
+#[test]
+fn funnel_clamps_keep_bdf_steady_to_fine_steps() {
+    struct Log(Vec<(f64, u64, bool)>);
+    impl detumble::sim::Observer for Log {
+        fn observe(&mut self, sim: &Simulation) {
+            self.0.push((sim.t(), sim.coarse_steps(), sim.records().iter().any(|r| r.in_contact)));
+        }
+    }
+    let mut sim = Simulation::new(short(30.0, &["control.law.funnel.margin=0.01"])).unwrap();
+    let mut log = Log(Vec::new());
+    let stop = sim.run(&mut log, |_| {}).unwrap();
+    let StopReason::Released { reason: Trigger::ClampRate { .. }, t: released, .. } = stop else {
+        panic!("expected a clamp-rate release, got {stop:?}")
+    };
+    let first = *log.0.iter().find(|r| r.2).expect("contact");
+    let at_release = log.0.iter().find(|r| r.0 >= released - 1e-9).expect("the release").1;
+    let covered = 2.0 * (at_release - first.1) as f64 * sim.scenario().dt;
+    let stretch = released - first.0;
+    eprintln!("coarse steps cover {covered} s of {stretch} s of clamping");
+    assert!(stretch > 1.0, "clamping for {stretch} s only");
+    assert!(covered < 0.1 * stretch, "coarse steps cover {covered} s of {stretch} s of clamping");
+}

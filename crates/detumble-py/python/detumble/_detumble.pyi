@@ -53,7 +53,7 @@ class Scenario:
         """Plant step [s]."""
     @property
     def integrator(self) -> str:
-        """``bdf3``, ``bdf2``, ``bdf4``, ``rosenbrock2``, ``linearly_implicit``, ``rk4`` or ``semi_implicit_euler``."""
+        """``bdf_steady`` (the default), ``bdf3``, ``bdf2``, ``bdf4``, ``rosenbrock2``, ``linearly_implicit``, ``rk4`` or ``semi_implicit_euler``."""
     def __eq__(self, other: object) -> bool: ...
 
 class Simulation:

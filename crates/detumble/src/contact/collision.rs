@@ -524,16 +524,16 @@ impl ShapeTally {
         ShapeTally { id, first: f64::NAN, steps: 0, peak_normal_force: 0.0, peak_depth: 0.0, target_part: 0 }
     }
 
-    /// Counts the record `rec` of the step that ended at `t` \[s\].
+    /// Counts the record `rec` of the step that ended at `t` \[s\], a step of `steps` plant steps.
     #[inline]
-    pub fn count(&mut self, rec: &super::ContactRecord, t: f64) {
+    pub fn count(&mut self, rec: &super::ContactRecord, t: f64, steps: u64) {
         if !rec.in_contact {
             return;
         }
         if self.steps == 0 {
             self.first = t;
         }
-        self.steps += 1;
+        self.steps += steps;
         self.peak_normal_force = self.peak_normal_force.max(rec.normal_force);
         if -rec.gap > self.peak_depth {
             self.peak_depth = -rec.gap;

@@ -36,9 +36,14 @@ impl Simulation {
         self.plant.t
     }
 
-    /// Plant steps taken [-].
+    /// Plant steps taken, in steps of `dt` [-] (a coarse step of `bdf_steady` counts two).
     pub fn steps(&self) -> u64 {
         self.plant.steps
+    }
+
+    /// Coarse steps (of `2 dt`, `bdf_steady` only) the run loop has taken so far [-].
+    pub fn coarse_steps(&self) -> u64 {
+        self.coarse_taken
     }
 
     /// Robot reduced configuration (free base `[x y z qw qx qy qz]` [m, -], then the joints).

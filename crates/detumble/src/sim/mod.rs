@@ -32,6 +32,7 @@ mod pipeline;
 
 pub use external::{ExternalController, Observation};
 pub use observer::Observer;
+pub use run::COARSE_CLEARANCE;
 pub use scenario::{ControllerKind, IntegratorKind, Scenario};
 pub use state::{ArmState, SimState};
 pub use supervisor::{SupervisorParams, Trigger};
@@ -192,6 +193,12 @@ pub struct Simulation {
     supervisor: supervisor::Supervisor,
     /// non-tip contacts so far, one per `setup.contact.shapes` entry
     non_tip: Vec<ShapeTally>,
+    /// the time [s] and contact records' gaps [m] at the last [`Simulation::coarse_span`]
+    gaps_seen: (f64, Vec<f64>),
+    /// steps of `2 dt` taken by the run loop so far
+    coarse_taken: u64,
+    /// the controllers' funnel-clamp events at the last [`Simulation::coarse_span`]
+    clamps_seen: u64,
 }
 
 pub(crate) fn finite(quantity: &'static str, x: &[f64], t: f64) -> std::result::Result<(), SimError> {
@@ -288,6 +295,9 @@ impl Simulation {
             integrator,
             supervisor,
             non_tip,
+            gaps_seen: (f64::NAN, vec![f64::NAN; n_records]),
+            coarse_taken: 0,
+            clamps_seen: 0,
             setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },
         })
     }
@@ -307,28 +317,39 @@ impl Simulation {
     /// [`Simulation::step`], showing the state at the start of the step (after its control
     /// update) to `observer` if one is given.
     pub fn step_recording(&mut self, observer: Option<&mut dyn Observer>) -> std::result::Result<(), SimError> {
+        self.step_spanning(observer, 1)
+    }
+
+    /// One step over `span` steps of `dt`.
+    pub(super) fn step_spanning(
+        &mut self,
+        observer: Option<&mut dyn Observer>,
+        span: usize,
+    ) -> std::result::Result<(), SimError> {
         let p = &self.plant;
         finite("robot.q", &p.q, p.t)?;
         finite("robot.v", &p.v, p.t)?;
         finite("target.q", &p.qt, p.t)?;
         finite("target.v", &p.vt, p.t)?;
         let dt = self.setup.scenario.dt;
+        let h = dt * span as f64;
+        self.integrator.set_span(span);
         let (mut parts, integrator) = self.parts();
         integrator.begin(&mut parts, observer.is_some())?;
         if let Some(o) = observer {
             o.observe(self);
         }
         let (mut parts, integrator) = self.parts();
-        integrator.finish(&mut parts, dt)?;
+        integrator.finish(&mut parts, h)?;
         let p = &mut self.plant;
         normalize4(&mut p.q[3..7]);
         normalize4(&mut p.qt[3..7]);
-        self.setup.contact.advance_memory(&self.contacts.records, &mut p.memory, dt);
-        p.steps += 1;
+        self.setup.contact.advance_memory(&self.contacts.records, &mut p.memory, h);
+        p.steps += span as u64;
         p.t = p.steps as f64 * dt;
         let n_tips = self.setup.contact.tips.len();
         for (tally, rec) in self.non_tip.iter_mut().zip(&self.contacts.records[n_tips..]) {
-            tally.count(rec, p.t);
+            tally.count(rec, p.t, span as u64);
         }
         self.supervise();
         Ok(())

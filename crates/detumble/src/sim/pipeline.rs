@@ -40,6 +40,8 @@ struct Job {
     release: Option<ReleasePlan>,
     /// The supervisor.
     supervisor: Supervisor,
+    /// The coarse steps taken so far (`Simulation::coarse_steps`).
+    coarse: u64,
 }
 
 /// A bounded queue of jobs from one thread to the other, which either side can close. A
@@ -159,6 +161,7 @@ impl Simulation {
                 state: self.state(),
                 non_tip: self.non_tip.clone(),
                 release: self.ctl.release,
+                coarse: self.coarse_taken,
                 supervisor: self.supervisor.clone(),
             };
             empty.push(Box::new(job));
@@ -176,7 +179,7 @@ impl Simulation {
                         if !sim.send_job(empty, full) {
                             return Ok(false);
                         }
-                        sim.step()?;
+                        sim.run_step(None)?;
                         Ok(true)
                     },
                     progress,
@@ -195,6 +198,7 @@ impl Simulation {
         self.state_into(&mut job.state);
         job.non_tip.copy_from_slice(&self.non_tip);
         job.release = self.ctl.release;
+        job.coarse = self.coarse_taken;
         job.supervisor.clone_from(&self.supervisor);
         full.push(job)
     }
@@ -207,6 +211,7 @@ impl Simulation {
             self.load_state(&job.state);
             self.non_tip.copy_from_slice(&job.non_tip);
             self.ctl.release = job.release;
+            self.coarse_taken = job.coarse;
             self.supervisor.clone_from(&job.supervisor);
             let (mut parts, _) = self.parts();
             let (t, x) = (parts.plant.t, parts.plant.stage());

@@ -1,8 +1,14 @@
 //! Running a simulation to its end: the loop of record points, stop rules and progress
 //! reports around [`Simulation::step`], shared by the serial run and the one with its records
-//! on a second thread (`pipeline.rs`).
+//! on a second thread (`pipeline.rs`); and the coarse steps of `bdf_steady`, which only the
+//! run loop takes.
 
 use super::{supervisor, Observer, SimError, Simulation, StopReason};
+
+/// Under `bdf_steady`, the least distance \[m\] between the target and every non-tip shape, and
+/// every tip not in contact, for a step of `2 dt`, beyond twice the distance it closed at its
+/// last speed over that step (the speed from the gaps at the last two steps).
+pub const COARSE_CLEARANCE: f64 = 0.005;
 
 impl Simulation {
     /// Runs to the scenario's end (or its stop rule), showing the state every `record_dt` to
@@ -27,7 +33,7 @@ impl Simulation {
         observer: &mut dyn Observer,
         progress: impl FnMut(f64) -> bool,
     ) -> std::result::Result<Option<StopReason>, SimError> {
-        self.run_loop(|sim| sim.step_recording(Some(&mut *observer)).map(|()| true), progress)
+        self.run_loop(|sim| sim.run_step(Some(&mut *observer)).map(|()| true), progress)
     }
 
     /// The loop of [`Simulation::run_while`] with the record steps taken by `record_step`
@@ -59,7 +65,7 @@ impl Simulation {
                     }
                 }
             } else {
-                self.step()?;
+                self.run_step(None)?;
             }
         }
         // the duration ran out during a release: a release all the same
@@ -69,5 +75,51 @@ impl Simulation {
             }
             _ => StopReason::Duration,
         }))
+    }
+
+    /// The step of the run loop: [`Simulation::step_recording`] over `dt`, or under
+    /// `bdf_steady` over `2 dt` where `coarse_span` allows it.
+    pub(crate) fn run_step(&mut self, observer: Option<&mut dyn Observer>) -> std::result::Result<(), SimError> {
+        let span = self.coarse_span();
+        self.step_spanning(observer, span)?;
+        // (counted after the step: an observer of this step sees the steps before it)
+        self.coarse_taken += u64::from(span == 2);
+        Ok(())
+    }
+
+    /// 2 if the next step may span `2 dt`: the integrator ready for it
+    /// (`Integrator::coarse_ready`: `bdf_steady`, the history in place, the grip
+    /// not rough), the step ending on a record point within the duration, the supervisor
+    /// quiet ([`supervisor::Supervisor::quiet`]), no funnel clamp in the last step, and every
+    /// non-tip shape and every tip not in contact farther from the target than
+    /// [`COARSE_CLEARANCE`] plus twice what it would close over the step at its last speed;
+    /// 1 otherwise.
+    fn coarse_span(&mut self) -> usize {
+        let (sc, p) = (&self.setup.scenario, &self.plant);
+        let per_record = self.setup.control_every * self.setup.record_every;
+        let total = (sc.duration / sc.dt).round() as u64;
+        let on_grid = per_record.is_multiple_of(2) && p.steps.is_multiple_of(2) && p.steps + 2 <= total;
+        // closing speeds from the gaps at the last call (0 when that was not just before)
+        let (t_seen, seen) = (&mut self.gaps_seen.0, &mut self.gaps_seen.1);
+        let since = p.t - *t_seen;
+        let h = 2.0 * sc.dt;
+        let n_tips = self.setup.contact.tips.len();
+        let mut clear = true;
+        for (k, (r, g)) in self.contacts.records.iter().zip(seen.iter_mut()).enumerate() {
+            let closing = if since > 0.0 && since <= h { ((*g - r.gap) / since).max(0.0) } else { 0.0 };
+            clear &= if r.in_contact { k < n_tips } else { r.gap > COARSE_CLEARANCE + 2.0 * closing * h };
+            *g = r.gap;
+        }
+        *t_seen = p.t;
+        let clamps = self.ctl.arms.iter().map(|a| a.controller.clamp_events()).sum::<u64>();
+        let unclamped = std::mem::replace(&mut self.clamps_seen, clamps) == clamps;
+        if !on_grid || !clear || !unclamped || !self.supervisor.quiet() {
+            return 1;
+        }
+        if self.integrator.coarse_ready() {
+            2
+        } else {
+            1
+        }
     }
 }

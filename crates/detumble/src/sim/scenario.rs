@@ -236,6 +236,12 @@ pub enum IntegratorKind {
     Bdf3,
     /// Linearly implicit four-step BDF4, otherwise as `bdf3`: fourth order.
     Bdf4,
+    /// `bdf3` at `dt`, and while the grip is steady (no non-tip shape and no free tip within
+    /// [`crate::sim::COARSE_CLEARANCE`] of the target, no release, no rough grip, no contact
+    /// event in the last six steps) steps of `2 dt` by BDF4 on every other state of the
+    /// history (`docs/control.md` §7). Third order over a run; each coarse step ends on a
+    /// record point.
+    BdfSteady,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,
     /// Semi-implicit (symplectic) Euler: one evaluation per step, first order.
@@ -244,12 +250,12 @@ pub enum IntegratorKind {
 
 impl IntegratorKind {
     /// The plant step \[s\] a scenario that does not set `dt` gets with this integrator: 5 ms
-    /// for `bdf3` and `bdf4`, 1 ms for `bdf2`, `rosenbrock2` and `linearly_implicit` (the steps
-    /// their accuracy was measured at, `docs/control.md` §7), and the controller's period
-    /// `control_dt` \[s\] for the sampled ones.
+    /// for `bdf_steady`, `bdf3` and `bdf4`, 1 ms for `bdf2`, `rosenbrock2` and
+    /// `linearly_implicit` (the steps their accuracy was measured at, `docs/control.md` §7),
+    /// and the controller's period `control_dt` \[s\] for the sampled ones.
     pub fn default_dt(self, control_dt: f64) -> f64 {
         match self {
-            IntegratorKind::Bdf3 | IntegratorKind::Bdf4 => 5e-3,
+            IntegratorKind::Bdf3 | IntegratorKind::Bdf4 | IntegratorKind::BdfSteady => 5e-3,
             IntegratorKind::Bdf2 | IntegratorKind::Rosenbrock2 | IntegratorKind::LinearlyImplicit => 1e-3,
             IntegratorKind::Rk4 | IntegratorKind::SemiImplicitEuler => control_dt,
         }
@@ -265,6 +271,7 @@ impl IntegratorKind {
                 | IntegratorKind::Bdf2
                 | IntegratorKind::Bdf3
                 | IntegratorKind::Bdf4
+                | IntegratorKind::BdfSteady
         )
     }
 }
@@ -279,7 +286,8 @@ pub struct Scenario {
     pub description: String,
     /// Simulated time \[s\].
     pub duration: f64,
-    /// Plant integration step \[s\]: 5e-3 by default, for the default `bdf3`. A scenario file
+    /// Plant integration step \[s\]: 5e-3 by default, for the default `bdf_steady` (which also
+    /// takes steps of `2 dt` while the grip is steady). A scenario file
     /// that does not set it gets [`IntegratorKind::default_dt`] of its integrator (1e-3 for
     /// `bdf2`, `control.dt` for a sampled one). With a sampled integrator it must divide
     /// `control.dt`.
@@ -288,8 +296,8 @@ pub struct Scenario {
     pub integrator: IntegratorKind,
     /// Recording interval \[s\] (a multiple of `dt`, or of `control.dt` with a sampled integrator).
     pub record_dt: f64,
-    /// `bdf2`, `bdf3`, `bdf4`: steps between fresh mass matrices in the iteration matrix `W`
-    /// (default 20; 1: every step). The step's right-hand side always uses the exact dynamics; a
+    /// `bdf2`, `bdf3`, `bdf4`, `bdf_steady`: steps between fresh mass matrices in the iteration
+    /// matrix `W` (default 20; 1: every step). The step's right-hand side always uses the exact dynamics; a
     /// W-method keeps its order with an approximate `W` (`docs/control.md` §7).
     pub mass_matrix_refresh: u32,
     /// Stop early once the target's |omega| falls below this [deg/s] (none by default).
@@ -323,7 +331,7 @@ impl Default for Scenario {
             description: "Simulation 2: PPASMC, deformable effectors, 900 s".into(),
             duration: 900.0,
             dt: 5e-3,
-            integrator: IntegratorKind::Bdf3,
+            integrator: IntegratorKind::BdfSteady,
             record_dt: 0.01,
             mass_matrix_refresh: 20,
             stop_omega_deg: None,

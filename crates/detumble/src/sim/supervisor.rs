@@ -325,6 +325,15 @@ impl Supervisor {
         }
     }
 
+    /// Whether it is watching with no persistent condition holding (no trigger's time running):
+    /// then a step of `2 dt` cannot delay a release (`bdf_steady`).
+    pub fn quiet(&self) -> bool {
+        matches!(self.phase, Phase::Watching)
+            && self.since.iter().flatten().all(|s| s.is_nan())
+            && self.drift_since.is_nan()
+            && self.saturated_since.iter().all(|s| s.is_nan())
+    }
+
     /// The current phase.
     pub fn phase(&self) -> Phase {
         self.phase

@@ -10,6 +10,12 @@
 //! contact event (a multistep method must not extrapolate across the kink); the order then
 //! rises by one per step, as the history fills, to the method's.
 //!
+//! With `coarse` (`bdf_steady`) the history holds four states with their ages in steps of
+//! `dt`, and a step may span `2 dt` ([`Bdf::set_span`]): the same formula on the states 2 and
+//! 4 steps back. Any step takes the highest order up to the method's whose states lie at
+//! multiples of its span in the history, so after coarse steps a fine one starts again with
+//! ROS2, as after a restart.
+//!
 //! Coefficients: Hairer and Wanner, *Solving ODEs II*, §III.1 (BDF); the extrapolation is the
 //! polynomial through the `m` last states.
 
@@ -24,6 +30,9 @@ use crate::sim::SimError;
 
 /// The highest order.
 const MAX_ORDER: usize = 4;
+
+/// The order of a coarse step.
+const COARSE_ORDER: usize = 3;
 
 /// `alpha_i` of `y_n+1-i`, i = 1..=m, for m = 2, 3, 4 (`alpha_0` = 1).
 const ALPHA: [[f64; MAX_ORDER]; 3] = [
@@ -76,10 +85,20 @@ pub(crate) struct Bdf {
     ros: Rosenbrock2,
     /// The method's order, 2 to 4.
     order: usize,
-    /// `past[j - 1]` is `y_n-j`; the first `depth` are valid.
+    /// The past states, the latest first; the first `depth` are valid.
     past: Vec<Past>,
+    /// `age[i]`: steps of `dt` from `past[i]` to the state at the step's start.
+    age: Vec<usize>,
     /// The number of valid past states.
     depth: usize,
+    /// Whether steps of `2 dt` may be taken ([`Bdf::coarse_ready`]).
+    coarse: bool,
+    /// The current step's length in steps of `dt` (1, or 2 for a coarse step).
+    span: usize,
+    /// The current step's order (1: a ROS2 step).
+    m: usize,
+    /// `past[idx[j - 1]]` is the state `j * span` steps of `dt` before the step's start.
+    idx: [usize; MAX_ORDER - 1],
     /// The state at the step's start, kept for the history.
     now: Past,
     /// Tangent offsets at `y_n` of the robot's past configurations, `u[j - 1]` for `y_n-j`.
@@ -109,15 +128,24 @@ const SLOPE_TOL: f64 = 0.1;
 impl Bdf {
     /// The method of `order` (2 to 4) with buffers for `nq`, `nv` reduced coordinates and the
     /// arms' internal states; a fresh mass matrix in `W` every `refresh` steps.
-    pub(crate) fn new(order: usize, nq: usize, nv: usize, arms: &[ArmControl], refresh: usize) -> Self {
+    ///
+    /// With `coarse`, the history is kept over four steps, so that a coarse step
+    /// ([`Bdf::set_span`]) can take BDF3 on every other state.
+    pub(crate) fn new(order: usize, coarse: bool, nq: usize, nv: usize, arms: &[ArmControl], refresh: usize) -> Self {
         let order = order.clamp(2, MAX_ORDER);
+        let kept = if coarse { (2 * (COARSE_ORDER - 1)).max(order - 1) } else { order - 1 };
         Bdf {
             ros: Rosenbrock2::new(nq, nv, arms),
             order,
-            past: (1..order).map(|_| Past::new(nq, nv, arms)).collect(),
+            past: (0..kept).map(|_| Past::new(nq, nv, arms)).collect(),
+            age: vec![0; kept],
             depth: 0,
+            coarse,
+            span: 1,
+            m: 1,
+            idx: [0; MAX_ORDER - 1],
             now: Past::new(nq, nv, arms),
-            u: (1..order).map(|_| vec![0.0; nv]).collect(),
+            u: (1..MAX_ORDER).map(|_| vec![0.0; nv]).collect(),
             ut: [[0.0; 6]; MAX_ORDER - 1],
             u_hat: vec![0.0; nv],
             starting: true,
@@ -142,11 +170,38 @@ impl Bdf {
         self.rough = false;
     }
 
+    /// The highest order up to `target` whose states `span`, `2 span`, ... steps back are all
+    /// in the history (1: none), their places in `idx`.
+    fn order_for(&mut self, span: usize, target: usize) -> usize {
+        let mut m = 1;
+        while m < target {
+            match self.age[..self.depth].iter().position(|&a| a == m * span) {
+                Some(i) => self.idx[m - 1] = i,
+                None => break,
+            }
+            m += 1;
+        }
+        m
+    }
+
+    /// Whether the next step may be a coarse one: coarse steps allowed, the grip not rough,
+    /// and the states 2 and 4 steps back in the history (BDF3 at `2 dt`).
+    pub(crate) fn coarse_ready(&mut self) -> bool {
+        self.coarse && !self.rough && self.order_for(2, COARSE_ORDER) == COARSE_ORDER
+    }
+
+    /// The next step's length in steps of `dt`: 2 only after [`Bdf::coarse_ready`] said so.
+    pub(crate) fn set_span(&mut self, span: usize) {
+        self.span = span;
+    }
+
     /// A ROS2 step's first stage (at a start, and for the first of a rough step's ROS2
     /// steps), or, for a recorded BDF step, the closed loop at the state itself for the record
     /// (changing no state: the clamp counters are restored in `finish`).
     pub(crate) fn begin(&mut self, p: &mut Parts, recording: bool) -> Result<(), SimError> {
-        self.starting = self.depth == 0;
+        let target = if self.span == 2 { COARSE_ORDER } else { self.order };
+        self.m = self.order_for(self.span, target);
+        self.starting = self.m < 2;
         self.observed = false;
         if self.starting || self.rough {
             return self.ros.begin(p);
@@ -195,12 +250,15 @@ impl Bdf {
             }
             self.step(p, h)?;
         }
-        // the state at the step's start becomes y_n-1
+        // the state at the step's start becomes the latest past one
         if !self.past.is_empty() {
             self.past.rotate_right(1);
             std::mem::swap(&mut self.past[0], &mut self.now);
+            self.age.rotate_right(1);
+            self.age[0] = 0;
+            self.age.iter_mut().for_each(|a| *a += self.span);
         }
-        self.depth = (self.depth + 1).min(self.order - 1);
+        self.depth = (self.depth + 1).min(self.past.len());
         let mask = p.step.records.iter().enumerate().fold(0u64, |m, (k, r)| m | (u64::from(r.in_contact) << k));
         if mask != p.plant.contact_mask {
             self.depth = 0;
@@ -211,7 +269,7 @@ impl Bdf {
 
     /// One BDF step of length `h` [s] at the order the history allows.
     fn step(&mut self, p: &mut Parts, h: f64) -> Result<(), SimError> {
-        let m = (self.depth + 1).min(self.order);
+        let (m, idx) = (self.m, self.idx);
         let (alpha, gamma) = (&ALPHA[m - 2], &GAMMA[m - 2]);
         let t = p.plant.t;
         let c = BETA[m - 2] * h;
@@ -224,31 +282,31 @@ impl Bdf {
         let now = &self.now;
         // ---- the past states as tangent offsets at y_n (u_0 = 0)
         for j in 1..m {
-            let (pq, u) = (&self.past[j - 1].q, &mut self.u[j - 1]);
+            let (pq, u) = (&self.past[idx[j - 1]].q, &mut self.u[j - 1]);
             Joint::Free.difference(&now.q[..7], &pq[..7], &mut u[..6]);
             for k in 7..nq {
                 u[k - 1] = pq[k] - now.q[k];
             }
-            Joint::Free.difference(&now.qt, &self.past[j - 1].qt, &mut self.ut[j - 1]);
+            Joint::Free.difference(&now.qt, &self.past[idx[j - 1]].qt, &mut self.ut[j - 1]);
         }
         // ---- the extrapolated state y^ at t + h
         let past = &self.past;
         combine(&mut self.u_hat, gamma, m, None, |j| &self.u[j - 1]);
-        combine(&mut r.xv, gamma, m, Some(&now.v), |j| &past[j - 1].v);
+        combine(&mut r.xv, gamma, m, Some(&now.v), |j| &past[idx[j - 1]].v);
         integrate_reduced(&now.q, &self.u_hat, &mut r.xq);
         let mut ut_hat = [0.0; 6];
         for k in 0..6 {
             let mut vh = gamma[0] * now.vt[k];
             for j in 1..m {
                 ut_hat[k] += gamma[j] * self.ut[j - 1][k];
-                vh += gamma[j] * self.past[j - 1].vt[k];
+                vh += gamma[j] * self.past[idx[j - 1]].vt[k];
             }
             r.xvt[k] = vh;
         }
         Joint::Free.integrate(&now.qt, &ut_hat, &mut r.xqt);
         for (a, arm) in p.fwd.ctl.arms.iter_mut().enumerate() {
             let xe = &mut r.w.scratch[a];
-            combine(xe, gamma, m, Some(&now.x[a]), |j| &past[j - 1].x[a]);
+            combine(xe, gamma, m, Some(&now.x[a]), |j| &past[idx[j - 1]].x[a]);
             arm.set_internal_state(xe);
         }
         let stage = Stage { q: &r.xq, v: &r.xv, qt: &r.xqt, vt: &r.xvt };
@@ -264,7 +322,7 @@ impl Bdf {
             let wk = &mut *p.fwd.work;
             // the right-hand side with one RNEA and no mass matrix:
             // c (tau - M_r w - h_r) = c (tau - h_r) - M_r rho_v, w = rho_v / c
-            combine(&mut r.scratch_nv, &w, m, Some(&now.v), |j| &past[j - 1].v);
+            combine(&mut r.scratch_nv, &w, m, Some(&now.v), |j| &past[idx[j - 1]].v);
             r.scratch_nv.iter_mut().for_each(|x| *x /= c);
             reduced_inverse_dynamics_on_kinematics(
                 model,
@@ -294,7 +352,7 @@ impl Bdf {
                 r.w.z_rhs[d] = r.w.z_index[d].map_or(0.0, |(a, k)| {
                     let mut rho = w[0] * now.x[a][k];
                     for j in 1..m {
-                        rho += w[j] * past[j - 1].x[a][k];
+                        rho += w[j] * past[idx[j - 1]].x[a][k];
                     }
                     -rho + c * r.w.rate1[a][k]
                 });
@@ -319,7 +377,7 @@ impl Bdf {
             let mut vt = -alpha[0] * now.vt[k] + c * at[k];
             let mut ut = c * r.xvt[k];
             for j in 1..m {
-                vt -= alpha[j] * self.past[j - 1].vt[k];
+                vt -= alpha[j] * self.past[idx[j - 1]].vt[k];
                 ut -= alpha[j] * self.ut[j - 1][k];
             }
             s.vt[k] = vt;
@@ -334,7 +392,7 @@ impl Bdf {
                 *xk = -alpha[0] * now.x[a][k] + c * rate1[k];
             }
             for j in 1..m {
-                x.iter_mut().zip(&past[j - 1].x[a][..n]).for_each(|(xk, y)| *xk -= alpha[j] * y);
+                x.iter_mut().zip(&past[idx[j - 1]].x[a][..n]).for_each(|(xk, y)| *xk -= alpha[j] * y);
             }
         }
         for d in 0..nv {

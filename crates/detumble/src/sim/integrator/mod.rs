@@ -57,9 +57,10 @@ impl Integrator {
                 Integrator::LinearlyImplicit(linearly_implicit::LinearlyImplicit::new(nv))
             }
             IntegratorKind::Rosenbrock2 => Integrator::Rosenbrock2(rosenbrock2::Rosenbrock2::new(nq, nv, arms)),
-            IntegratorKind::Bdf2 => Integrator::Bdf(Box::new(bdf::Bdf::new(2, nq, nv, arms, refresh))),
-            IntegratorKind::Bdf3 => Integrator::Bdf(Box::new(bdf::Bdf::new(3, nq, nv, arms, refresh))),
-            IntegratorKind::Bdf4 => Integrator::Bdf(Box::new(bdf::Bdf::new(4, nq, nv, arms, refresh))),
+            IntegratorKind::Bdf2 => Integrator::Bdf(Box::new(bdf::Bdf::new(2, false, nq, nv, arms, refresh))),
+            IntegratorKind::Bdf3 => Integrator::Bdf(Box::new(bdf::Bdf::new(3, false, nq, nv, arms, refresh))),
+            IntegratorKind::Bdf4 => Integrator::Bdf(Box::new(bdf::Bdf::new(4, false, nq, nv, arms, refresh))),
+            IntegratorKind::BdfSteady => Integrator::Bdf(Box::new(bdf::Bdf::new(3, true, nq, nv, arms, refresh))),
         }
     }
 
@@ -90,6 +91,22 @@ impl Integrator {
     pub(crate) fn set_rough(&mut self, rough: bool) {
         if let Integrator::Bdf(i) = self {
             i.set_rough(rough);
+        }
+    }
+
+    /// Whether the next step may span two steps of `dt` (`bdf_steady` with its history in
+    /// place and the grip not rough; the caller checks the rest).
+    pub(crate) fn coarse_ready(&mut self) -> bool {
+        match self {
+            Integrator::Bdf(i) => i.coarse_ready(),
+            _ => false,
+        }
+    }
+
+    /// The next step's length in steps of `dt` (2 only after [`Integrator::coarse_ready`]).
+    pub(crate) fn set_span(&mut self, span: usize) {
+        if let Integrator::Bdf(i) = self {
+            i.set_span(span);
         }
     }
 
