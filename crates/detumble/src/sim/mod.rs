@@ -193,8 +193,9 @@ pub struct Simulation {
     supervisor: supervisor::Supervisor,
     /// non-tip contacts so far, one per `setup.contact.shapes` entry
     non_tip: Vec<ShapeTally>,
-    /// the time [s] and contact records' gaps [m] at the last [`Simulation::coarse_span`]
-    gaps_seen: (f64, Vec<f64>),
+    /// the plant step count and the contact records' gaps [m] at the last
+    /// [`Simulation::coarse_span`] (`u64::MAX`: none since the start or `set_state`)
+    gaps_seen: (u64, Vec<f64>),
     /// steps of `2 dt` taken by the run loop so far
     coarse_taken: u64,
     /// the controllers' funnel-clamp events at the last [`Simulation::coarse_span`]
@@ -295,7 +296,7 @@ impl Simulation {
             integrator,
             supervisor,
             non_tip,
-            gaps_seen: (f64::NAN, vec![f64::NAN; n_records]),
+            gaps_seen: (u64::MAX, vec![f64::NAN; n_records]),
             coarse_taken: 0,
             clamps_seen: 0,
             setup: Setup { scenario, robot, target, contact, control_every, record_every, xc_schedule, base_hold },

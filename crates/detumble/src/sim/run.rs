@@ -89,31 +89,38 @@ impl Simulation {
 
     /// 2 if the next step may span `2 dt`: the integrator ready for it
     /// (`Integrator::coarse_ready`: `bdf_steady`, the history in place, the grip
-    /// not rough), the step ending on a record point within the duration, the supervisor
-    /// quiet ([`supervisor::Supervisor::quiet`]), no funnel clamp in the last step, and every
-    /// non-tip shape and every tip not in contact farther from the target than
-    /// [`COARSE_CLEARANCE`] plus twice what it would close over the step at its last speed;
-    /// 1 otherwise.
+    /// not rough), the step crossing no record point and ending within the duration, the
+    /// supervisor quiet ([`supervisor::Supervisor::quiet`]), no funnel clamp in the last step,
+    /// no stick-slip friction, and every non-tip shape and every tip not in contact farther
+    /// from the target than [`COARSE_CLEARANCE`] plus twice what it would close over the step
+    /// at its last speed; 1 otherwise.
     fn coarse_span(&mut self) -> usize {
         let (sc, p) = (&self.setup.scenario, &self.plant);
         let per_record = self.setup.control_every * self.setup.record_every;
         let total = (sc.duration / sc.dt).round() as u64;
         let on_grid = per_record.is_multiple_of(2) && p.steps.is_multiple_of(2) && p.steps + 2 <= total;
-        // closing speeds from the gaps at the last call (0 when that was not just before)
-        let (t_seen, seen) = (&mut self.gaps_seen.0, &mut self.gaps_seen.1);
-        let since = p.t - *t_seen;
+        // closing speeds from the gaps at the last call, one or two steps of `dt` before (0
+        // otherwise; counted in steps, since `t` differences are off by an ulp)
+        let (steps_seen, seen) = (&mut self.gaps_seen.0, &mut self.gaps_seen.1);
+        let since = match p.steps.checked_sub(*steps_seen) {
+            Some(n @ 1..=2) => n as f64 * sc.dt,
+            _ => 0.0,
+        };
         let h = 2.0 * sc.dt;
         let n_tips = self.setup.contact.tips.len();
         let mut clear = true;
         for (k, (r, g)) in self.contacts.records.iter().zip(seen.iter_mut()).enumerate() {
-            let closing = if since > 0.0 && since <= h { ((*g - r.gap) / since).max(0.0) } else { 0.0 };
+            let closing = if since > 0.0 { ((*g - r.gap) / since).max(0.0) } else { 0.0 };
             clear &= if r.in_contact { k < n_tips } else { r.gap > COARSE_CLEARANCE + 2.0 * closing * h };
             *g = r.gap;
         }
-        *t_seen = p.t;
+        *steps_seen = p.steps;
         let clamps = self.ctl.arms.iter().map(|a| a.controller.clamp_events()).sum::<u64>();
         let unclamped = std::mem::replace(&mut self.clamps_seen, clamps) == clamps;
-        if !on_grid || !clear || !unclamped || !self.supervisor.quiet() {
+        // (an explicit stick-slip deflection would lose half its stability margin at `2 dt`)
+        let stick_slip =
+            matches!(self.setup.contact.params.friction, crate::contact::friction::FrictionLaw::StickSlip { .. });
+        if !on_grid || !clear || !unclamped || stick_slip || !self.supervisor.quiet() {
             return 1;
         }
         if self.integrator.coarse_ready() {

@@ -236,11 +236,12 @@ pub enum IntegratorKind {
     Bdf3,
     /// Linearly implicit four-step BDF4, otherwise as `bdf3`: fourth order.
     Bdf4,
-    /// `bdf3` at `dt`, and while the grip is steady (no non-tip shape and no free tip within
-    /// [`crate::sim::COARSE_CLEARANCE`] of the target, no release, no rough grip, no contact
-    /// event in the last six steps) steps of `2 dt` by BDF4 on every other state of the
-    /// history (`docs/control.md` §7). Third order over a run; each coarse step ends on a
-    /// record point.
+    /// `bdf3` at `dt`, and while the grip is steady steps of `2 dt` by BDF3 on every other
+    /// state of the history: no non-tip shape and no free tip within
+    /// [`crate::sim::COARSE_CLEARANCE`] (plus its closing) of the target, the supervisor quiet,
+    /// no funnel clamp in the last step, no rough grip, no restart in the last four steps
+    /// (`docs/control.md` §7). Third order; a coarse step crosses no record point, and only
+    /// the run loop takes one ([`crate::sim::Simulation::step`] is `bdf3`'s).
     BdfSteady,
     /// Classical fourth-order Runge-Kutta (contact and dynamics re-evaluated at each stage).
     Rk4,

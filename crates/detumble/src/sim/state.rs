@@ -157,7 +157,7 @@ impl Simulation {
         self.load_state(s);
         self.integrator.restart();
         // what the coarse steps' decision carries from step to step starts afresh too
-        (self.gaps_seen.0, self.clamps_seen) = (f64::NAN, u64::MAX);
+        (self.gaps_seen.0, self.clamps_seen) = (u64::MAX, u64::MAX);
         Ok(())
     }
 

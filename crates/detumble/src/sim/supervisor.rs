@@ -326,7 +326,8 @@ impl Supervisor {
     }
 
     /// Whether it is watching with no persistent condition holding (no trigger's time running):
-    /// then a step of `2 dt` cannot delay a release (`bdf_steady`).
+    /// then a step of `2 dt` (`bdf_steady`) delays a release by at most `dt`, the time a
+    /// condition that begins within it is seen late.
     pub fn quiet(&self) -> bool {
         matches!(self.phase, Phase::Watching)
             && self.since.iter().flatten().all(|s| s.is_nan())

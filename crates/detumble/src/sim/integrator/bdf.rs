@@ -101,7 +101,8 @@ pub(crate) struct Bdf {
     idx: [usize; MAX_ORDER - 1],
     /// The state at the step's start, kept for the history.
     now: Past,
-    /// Tangent offsets at `y_n` of the robot's past configurations, `u[j - 1]` for `y_n-j`.
+    /// Tangent offsets at `y_n` of the robot's past configurations, `u[j - 1]` for the state
+    /// `j * span` steps of `dt` back.
     u: Vec<Vec<f64>>,
     /// The same for the target [rad, m].
     ut: [[f64; 6]; MAX_ORDER - 1],
