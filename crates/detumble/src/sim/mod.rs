@@ -120,6 +120,18 @@ pub(crate) struct Setup {
     pub(crate) base_hold: Option<BaseHold>,
 }
 
+impl Setup {
+    /// Plant steps from one record to the next [-].
+    pub(crate) fn per_record(&self) -> u64 {
+        self.control_every * self.record_every
+    }
+
+    /// Plant steps of the whole run [-].
+    pub(crate) fn total_steps(&self) -> u64 {
+        (self.scenario.duration / self.scenario.dt).round() as u64
+    }
+}
+
 /// The state carried from one plant step to the next (the arms' control state aside).
 pub(crate) struct Plant {
     /// Simulated time [s].
@@ -262,7 +274,13 @@ impl Simulation {
         let plan = scenario.effector;
         let xc_schedule =
             Quintic { t0: plan.schedule[0], t1: plan.schedule[1], x0: plan.xc_initial, x1: plan.xc_desired };
-        let integrator = Integrator::new(scenario.integrator, nq, nv, &arms, scenario.mass_matrix_refresh as usize);
+        // coarse steps (`bdf_steady`) need records every even number of steps (a coarse step
+        // must not cross one) and no stick-slip friction (its explicit deflection would lose
+        // half its stability margin at `2 dt`)
+        let stick_slip = matches!(contact.params.friction, crate::contact::friction::FrictionLaw::StickSlip { .. });
+        let coarse = (control_every * record_every).is_multiple_of(2) && !stick_slip;
+        let integrator =
+            Integrator::new(scenario.integrator, coarse, nq, nv, &arms, scenario.mass_matrix_refresh as usize);
         let contacts = || Contacts { records: vec![ContactRecord::default(); n_records], wrench: Force::ZERO };
         let supervisor = supervisor::Supervisor::new(
             scenario.supervisor,

@@ -43,9 +43,7 @@ impl Simulation {
         mut record_step: impl FnMut(&mut Self) -> std::result::Result<bool, SimError>,
         mut progress: impl FnMut(f64) -> bool,
     ) -> std::result::Result<Option<StopReason>, SimError> {
-        let sc = &self.setup.scenario;
-        let total = (sc.duration / sc.dt).round() as u64;
-        let per_record = self.setup.control_every * self.setup.record_every;
+        let (total, per_record) = (self.setup.total_steps(), self.setup.per_record());
         while self.plant.steps < total {
             if self.plant.steps.is_multiple_of(per_record) {
                 if !record_step(self)? || !progress(self.plant.t) {
@@ -87,18 +85,20 @@ impl Simulation {
         Ok(())
     }
 
-    /// 2 if the next step may span `2 dt`: the integrator ready for it
-    /// (`Integrator::coarse_ready`: `bdf_steady`, the history in place, the grip
-    /// not rough), the step crossing no record point and ending within the duration, the
-    /// supervisor quiet ([`supervisor::Supervisor::quiet`]), no funnel clamp in the last step,
-    /// no stick-slip friction, and every non-tip shape and every tip not in contact farther
+    /// 2 if the next step may span `2 dt`: the run allowing coarse steps at all
+    /// (`Integrator::coarse_capable`: `bdf_steady`, records every even number of steps, no
+    /// stick-slip friction), the integrator ready for one (`Integrator::coarse_ready`: the
+    /// history in place, the grip not rough), the step starting on an even step and ending
+    /// within the duration, the supervisor quiet ([`supervisor::Supervisor::quiet`]), no funnel
+    /// clamp in the last step, and every non-tip shape and every tip not in contact farther
     /// from the target than [`COARSE_CLEARANCE`] plus twice what it would close over the step
     /// at its last speed; 1 otherwise.
     fn coarse_span(&mut self) -> usize {
+        if !self.integrator.coarse_capable() {
+            return 1;
+        }
         let (sc, p) = (&self.setup.scenario, &self.plant);
-        let per_record = self.setup.control_every * self.setup.record_every;
-        let total = (sc.duration / sc.dt).round() as u64;
-        let on_grid = per_record.is_multiple_of(2) && p.steps.is_multiple_of(2) && p.steps + 2 <= total;
+        let on_grid = p.steps.is_multiple_of(2) && p.steps + 2 <= self.setup.total_steps();
         // closing speeds from the gaps at the last call, one or two steps of `dt` before (0
         // otherwise; counted in steps, since `t` differences are off by an ulp)
         let (steps_seen, seen) = (&mut self.gaps_seen.0, &mut self.gaps_seen.1);
@@ -117,10 +117,7 @@ impl Simulation {
         *steps_seen = p.steps;
         let clamps = self.ctl.arms.iter().map(|a| a.controller.clamp_events()).sum::<u64>();
         let unclamped = std::mem::replace(&mut self.clamps_seen, clamps) == clamps;
-        // (an explicit stick-slip deflection would lose half its stability margin at `2 dt`)
-        let stick_slip =
-            matches!(self.setup.contact.params.friction, crate::contact::friction::FrictionLaw::StickSlip { .. });
-        if !on_grid || !clear || !unclamped || stick_slip || !self.supervisor.quiet() {
+        if !on_grid || !clear || !unclamped || !self.supervisor.quiet() {
             return 1;
         }
         if self.integrator.coarse_ready() {

@@ -191,6 +191,11 @@ impl Bdf {
         self.coarse && !self.rough && self.order_for(2, COARSE_ORDER) == COARSE_ORDER
     }
 
+    /// Whether coarse steps are allowed at all.
+    pub(crate) fn coarse_capable(&self) -> bool {
+        self.coarse
+    }
+
     /// The next step's length in steps of `dt`: 2 only after [`Bdf::coarse_ready`] said so.
     pub(crate) fn set_span(&mut self, span: usize) {
         self.span = span;

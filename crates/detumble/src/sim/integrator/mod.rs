@@ -48,8 +48,16 @@ pub(crate) enum Integrator {
 
 impl Integrator {
     /// The integrator `kind` sized for `nq`, `nv` reduced coordinates and the arms' internal
-    /// states (`refresh`: BDF2's steps between fresh mass matrices in `W`).
-    pub(crate) fn new(kind: IntegratorKind, nq: usize, nv: usize, arms: &[ArmControl], refresh: usize) -> Self {
+    /// states (`refresh`: BDF2's steps between fresh mass matrices in `W`; `coarse`: whether
+    /// the run allows `bdf_steady` its coarse steps at all).
+    pub(crate) fn new(
+        kind: IntegratorKind,
+        coarse: bool,
+        nq: usize,
+        nv: usize,
+        arms: &[ArmControl],
+        refresh: usize,
+    ) -> Self {
         match kind {
             IntegratorKind::SemiImplicitEuler => Integrator::Euler(euler::Euler::new(nq, nv)),
             IntegratorKind::Rk4 => Integrator::Rk4(rk4::Rk4::new(nq, nv)),
@@ -60,7 +68,7 @@ impl Integrator {
             IntegratorKind::Bdf2 => Integrator::Bdf(Box::new(bdf::Bdf::new(2, false, nq, nv, arms, refresh))),
             IntegratorKind::Bdf3 => Integrator::Bdf(Box::new(bdf::Bdf::new(3, false, nq, nv, arms, refresh))),
             IntegratorKind::Bdf4 => Integrator::Bdf(Box::new(bdf::Bdf::new(4, false, nq, nv, arms, refresh))),
-            IntegratorKind::BdfSteady => Integrator::Bdf(Box::new(bdf::Bdf::new(3, true, nq, nv, arms, refresh))),
+            IntegratorKind::BdfSteady => Integrator::Bdf(Box::new(bdf::Bdf::new(3, coarse, nq, nv, arms, refresh))),
         }
     }
 
@@ -92,6 +100,12 @@ impl Integrator {
         if let Integrator::Bdf(i) = self {
             i.set_rough(rough);
         }
+    }
+
+    /// Whether coarse steps can happen in this run at all (`bdf_steady`, and what `new` was
+    /// told), so that a caller can skip deciding about each.
+    pub(crate) fn coarse_capable(&self) -> bool {
+        matches!(self, Integrator::Bdf(i) if i.coarse_capable())
     }
 
     /// Whether the next step may span two steps of `dt` (`bdf_steady` with its history in
