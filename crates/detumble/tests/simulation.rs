@@ -6,6 +6,7 @@
 //! few seconds (contact from about 2.5 s), and 12-20 s of simulated time cover several
 //! contact-force transients.
 
+use detumble::sim::metrics::table5_change;
 use detumble::sim::output::parse_scenario;
 use detumble::sim::record::Recorder;
 use detumble::sim::{metrics, ControllerKind, Scenario, SimError, Simulation};
@@ -57,49 +58,6 @@ fn runs_are_bit_identical() {
 fn builtin(name: &str) -> Scenario {
     let b = detumble::sim::builtin::find(name).expect("built-in scenario");
     parse_scenario(b.toml, name, &[]).expect("valid built-in scenario")
-}
-
-/// Relative change of `x` against `y` [-].
-fn rel(x: f64, y: f64) -> f64 {
-    (x - y).abs() / y.abs().max(1e-300)
-}
-
-/// The Table 5 metrics of a run as (name, value) pairs. The resultant force on the target is
-/// a difference of two ~0.4 N squeezes that is ideally zero, so it is compared on the scale of
-/// the normal force (divided by effector 1's mean in-contact normal force) rather than on its
-/// own.
-fn table5(m: &metrics::Summary) -> Vec<(String, f64)> {
-    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    let f_scale = norm(&m.normal_force_in_contact[0]);
-    let mut out = vec![
-        ("omega_y slope".to_string(), m.angular_acceleration_y),
-        ("displacement range".to_string(), m.displacement_range),
-        ("|F_n| effector 1".to_string(), f_scale),
-        ("|F_n| effector 2".to_string(), norm(&m.normal_force_in_contact[1])),
-        ("|torque| in contact".to_string(), norm(&m.torque_in_contact)),
-        ("torque_y in contact".to_string(), m.torque_in_contact[1]),
-        ("tip-distance range".to_string(), m.tip_distance_range),
-    ];
-    for k in 0..3 {
-        out.push((format!("resultant force {k} / |F_n|"), m.force_in_contact[k] / f_scale));
-    }
-    for (k, e) in m.joint_error_mean_deg.iter().enumerate() {
-        out.push((format!("mean |e| joint {}", k + 1), *e));
-    }
-    out
-}
-
-/// The largest change of a Table 5 metric between two summaries, with its name (the resultant
-/// force on the normal-force scale, see `table5`).
-fn table5_change(a: &metrics::Summary, b: &metrics::Summary) -> (f64, String) {
-    let mut worst = (0.0, String::new());
-    for ((n, x), (_, y)) in table5(a).into_iter().zip(table5(b)) {
-        let change = if n.starts_with("resultant force") { (x - y).abs() } else { rel(x, y) };
-        if change > worst.0 {
-            worst = (change, n);
-        }
-    }
-    worst
 }
 
 /// The full 900 s Simulation-2 run at the default step (`bdf_steady`, 5 ms) against the same

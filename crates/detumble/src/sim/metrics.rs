@@ -321,3 +321,42 @@ pub fn summarize_grasp(
         grasp_end: tend,
     })
 }
+
+/// The Table 5 metrics of a summary as `(name, value)` pairs, in the units of [`Summary`]: the
+/// deceleration, the displacement range, both effectors' in-contact normal-force magnitudes,
+/// the in-contact torque (magnitude and y), the tip-distance range, the resultant force on
+/// the target on the scale of effector 1's normal force (a difference of two squeezes that is
+/// ideally zero) and the joint-error means.
+pub fn table5(m: &Summary) -> Vec<(String, f64)> {
+    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let f_scale = norm(&m.normal_force_in_contact[0]);
+    let mut out = vec![
+        ("omega_y slope".to_string(), m.angular_acceleration_y),
+        ("displacement range".to_string(), m.displacement_range),
+        ("|F_n| effector 1".to_string(), f_scale),
+        ("|F_n| effector 2".to_string(), norm(&m.normal_force_in_contact[1])),
+        ("|torque| in contact".to_string(), norm(&m.torque_in_contact)),
+        ("torque_y in contact".to_string(), m.torque_in_contact[1]),
+        ("tip-distance range".to_string(), m.tip_distance_range),
+    ];
+    for k in 0..3 {
+        out.push((format!("resultant force {k} / |F_n|"), m.force_in_contact[k] / f_scale));
+    }
+    for (k, e) in m.joint_error_mean_deg.iter().enumerate() {
+        out.push((format!("mean |e| joint {}", k + 1), *e));
+    }
+    out
+}
+
+/// The largest change of a [`table5`] metric from `b` to `a` [-], with its name: relative to
+/// `b`, except the resultant force, whose change on the normal-force scale is taken as it is.
+pub fn table5_change(a: &Summary, b: &Summary) -> (f64, String) {
+    let mut worst = (0.0, String::new());
+    for ((n, x), (_, y)) in table5(a).into_iter().zip(table5(b)) {
+        let change = if n.starts_with("resultant force") { (x - y).abs() } else { (x - y).abs() / y.abs().max(1e-300) };
+        if change > worst.0 {
+            worst = (change, n);
+        }
+    }
+    worst
+}
