@@ -79,11 +79,11 @@ fn revolute_backward<const K: usize>(data: &mut Data, i: usize, link: &Link, sig
     data.ab_dinv[i][(0, 0)] = dinv;
     data.ab_uu[i][0] = uu;
     let Some(p) = link.parent else { return };
-    let ia_a = ia - u * u.transpose() * dinv;
+    let ia_a = minus_outer(&ia, &u, &(u * dinv));
     let pa_a = Force::from_vector(&(pa + ia_a * data.c[i].to_vector() + u * (uu * dinv)));
     let x = &data.parent_from_body[i];
     let r = Planar::<K>::of_matrix(&x.rot);
-    data.ia[p] += x.act_mat6_planar(&r, &ia_a);
+    add_to(&mut data.ia[p], &x.act_mat6_planar(&r, &ia_a));
     data.pa[p] += r.force_to_parent(&x.trans, &pa_a);
 }
 
@@ -124,7 +124,7 @@ fn general_backward(model: &Model, data: &mut Data, i: usize, tau: &[f64]) {
             if body.parent.is_none() {
                 return;
             }
-            let ia_a = ia - u * u.transpose() * dinv;
+            let ia_a = minus_outer(&ia, &u, &(u * dinv));
             (ia_a, pa + ia_a * data.c[i].to_vector() + u * (uu * dinv))
         }
         Joint::Spherical => {
@@ -144,9 +144,9 @@ fn general_backward(model: &Model, data: &mut Data, i: usize, tau: &[f64]) {
             (ia_a, pa + ia_a * data.c[i].to_vector() + udinv * uu)
         }
         Joint::Free => {
-            // root only (checked at build): D = IA, u = tau - pA
-            let dinv = ia.cholesky().map(|c| c.inverse()).unwrap_or_else(Mat6::zeros);
-            data.ab_dinv[i] = dinv;
+            // root only (checked at build): D = IA, u = tau - pA; D's Cholesky factor is kept
+            // (zero if D is not positive definite) for the solve of pass 3
+            data.ab_dinv[i] = ia.cholesky().map(|c| c.unpack()).unwrap_or_else(Mat6::zeros);
             data.ab_uu[i] = Vec6::from_column_slice(&tau[vr]) - pa;
             return;
         }
@@ -159,9 +159,59 @@ fn general_backward(model: &Model, data: &mut Data, i: usize, tau: &[f64]) {
     };
     let p = body.parent.expect("non-root by construction");
     let x = &data.parent_from_body[i];
-    data.ia[p] += x.act_mat6(&ia_a);
-    let fp = x.act_force(&Force::from_vector(&pa_a));
-    data.pa[p] += fp;
+    let f = Force::from_vector(&pa_a);
+    if matches!(body.joint, Joint::Prismatic { .. } | Joint::Fixed) && model.placement_is_translation(i) {
+        // no rotation between the frames: only the shift to the parent's origin
+        add_to(&mut data.ia[p], &x.act_mat6_translation(&ia_a));
+        data.pa[p] += Force::new(f.ang + x.trans.cross(&f.lin), f.lin);
+    } else {
+        add_to(&mut data.ia[p], &x.act_mat6(&ia_a));
+        data.pa[p] += x.act_force(&f);
+    }
+}
+
+/// `a - u w^T`.
+#[inline(always)]
+fn minus_outer(a: &Mat6, u: &Vec6, w: &Vec6) -> Mat6 {
+    let mut o = *a;
+    for (col, wc) in o.as_mut_slice().chunks_exact_mut(6).zip(w.iter()) {
+        for (x, ur) in col.iter_mut().zip(u.iter()) {
+            *x -= ur * wc;
+        }
+    }
+    o
+}
+
+/// `a += b`, entry by entry.
+#[inline(always)]
+fn add_to(a: &mut Mat6, b: &Mat6) {
+    for (a, b) in a.as_mut_slice().iter_mut().zip(b.as_slice()) {
+        *a += b;
+    }
+}
+
+/// `D^-1 u` from the lower Cholesky factor `l` of `D` (a zero factor gives zero).
+#[inline]
+fn cholesky_solve6(l: &Mat6, u: &Vec6) -> Vec6 {
+    let mut y = *u;
+    if l[(0, 0)] == 0.0 {
+        return Vec6::zeros();
+    }
+    for r in 0..6 {
+        let mut acc = y[r];
+        for c in 0..r {
+            acc -= l[(r, c)] * y[c];
+        }
+        y[r] = acc / l[(r, r)];
+    }
+    for r in (0..6).rev() {
+        let mut acc = y[r];
+        for c in r + 1..6 {
+            acc -= l[(c, r)] * y[c];
+        }
+        y[r] = acc / l[(r, r)];
+    }
+    y
 }
 
 /// Pass 3 for any joint.
@@ -194,7 +244,7 @@ fn general_forward(model: &Model, data: &mut Data, i: usize, a0: &Motion) -> Mot
         }
         Joint::Free => {
             // IA (a' + qdd) = u  =>  qdd = IA^-1 u - a'
-            let qdd = data.ab_dinv[i] * data.ab_uu[i] - ap;
+            let qdd = cholesky_solve6(&data.ab_dinv[i], &data.ab_uu[i]) - ap;
             data.ddq.as_mut_slice()[vs..vs + 6].copy_from_slice(qdd.as_slice());
             ap + qdd
         }

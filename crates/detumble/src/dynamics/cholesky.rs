@@ -16,13 +16,10 @@ use nalgebra::DMatrix;
 /// column per DOF.
 pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
     let n = tree.len();
-    debug_assert_eq!(h.nrows(), n);
+    assert!(h.nrows() == n && h.ncols() == n, "ltdl_in_place: a {}x{} matrix for {n} DOFs", h.nrows(), h.ncols());
     let s = h.as_mut_slice();
     for k in (0..n).rev() {
-        // column k, and the columns of its ancestors (all before it)
-        let (lo, hi) = s.split_at_mut(k * n);
-        let col_k = &mut hi[..n];
-        let hkk = col_k[k];
+        let hkk = s[k * n + k];
         if hkk.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::NotPositiveDefinite { what: "mass matrix", index: k, pivot: hkk });
         }
@@ -30,31 +27,71 @@ pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
         // k's ancestors i, nearest first, as runs of consecutive DOFs: the ancestors of an i
         // in run t are the rest of that run below it and the runs after t (so no per-i lookup)
         let runs = tree.ancestor_runs(k);
+        let base = s.as_mut_ptr();
         for (t, run) in runs.iter().enumerate() {
+            let later = &runs[t + 1..];
             for i in run.clone().rev() {
-                // H(k, i) lives at (i, k); update row i on its own ancestors j: H(i, j) at
-                // (j, i) (their entries of column k are still H's, overwritten only at their
-                // own turn)
-                let col_i = &mut lo[i * n..(i + 1) * n];
-                let hki = col_k[i];
-                let a = hki * inv_hkk;
-                col_i[i] -= a * hki;
-                axpy(&mut col_i[run.start..i], -a, &col_k[run.start..i]);
-                for r in &runs[t + 1..] {
-                    axpy(&mut col_i[r.clone()], -a, &col_k[r.clone()]);
+                // H(k, i) lives at (i, k); update row i on itself and its own ancestors j:
+                // H(i, j) at (j, i) (their entries of column k are still H's, overwritten
+                // only at their own turn); the diagonal is the last entry of the first axpy.
+                // SAFETY: `DofTree::new` guarantees every ancestor run of k lies in 0..k, so
+                // i < k < n and each range below lies in 0..i + 1: the entries of column i
+                // (written) and of column k (read) are in bounds of the n x n matrix and
+                // disjoint, and no other reference to `s` is alive here
+                unsafe {
+                    let col_k = base.add(k * n);
+                    let col_i = base.add(i * n);
+                    let a = *col_k.add(i) * inv_hkk;
+                    let lo = run.start;
+                    axpy(
+                        std::slice::from_raw_parts_mut(col_i.add(lo), i + 1 - lo),
+                        -a,
+                        std::slice::from_raw_parts(col_k.add(lo), i + 1 - lo),
+                    );
+                    for r in later {
+                        let len = r.end - r.start;
+                        axpy(
+                            std::slice::from_raw_parts_mut(col_i.add(r.start), len),
+                            -a,
+                            std::slice::from_raw_parts(col_k.add(r.start), len),
+                        );
+                    }
+                    *col_k.add(i) = a;
                 }
-                col_k[i] = a;
             }
         }
     }
     Ok(())
 }
 
-/// `x += alpha y` over equal-length slices.
+/// `x += alpha y` over equal-length slices. The runs of a robot's tree are short, so lengths up
+/// to 16 dispatch to straight-line code for their length (a loop of unknown length is a
+/// vectorized body plus a scalar tail, whose set-up costs more than the work at these
+/// lengths); the sums are the same, entry by entry.
 #[inline(always)]
 fn axpy(x: &mut [f64], alpha: f64, y: &[f64]) {
-    for (x, y) in x.iter_mut().zip(y) {
-        *x += alpha * y;
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match x.len() {
+                0 => {}
+                $($n => axpy_n::<$n>(x, alpha, y),)*
+                _ => {
+                    for (x, y) in x.iter_mut().zip(y) {
+                        *x += alpha * y;
+                    }
+                }
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// `x += alpha y` over the first `N` entries.
+#[inline(always)]
+fn axpy_n<const N: usize>(x: &mut [f64], alpha: f64, y: &[f64]) {
+    let (x, y) = (&mut x[..N], &y[..N]);
+    for j in 0..N {
+        x[j] += alpha * y[j];
     }
 }
 
@@ -69,9 +106,7 @@ pub fn ltdl_solve_in_place(l: &DMatrix<f64>, tree: &DofTree, x: &mut [f64]) {
         let xk = x[k];
         let col = &s[k * n..(k + 1) * n];
         for r in tree.ancestor_runs(k) {
-            for (xi, li) in x[r.clone()].iter_mut().zip(&col[r.clone()]) {
-                *xi -= li * xk;
-            }
+            axpy(&mut x[r.clone()], -xk, &col[r.clone()]);
         }
     }
     // D y = z
@@ -93,6 +128,26 @@ pub fn ltdl_solve_in_place(l: &DMatrix<f64>, tree: &DofTree, x: &mut [f64]) {
 /// dependent additions than one running sum).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match a.len() {
+                $($n => dot_n::<$n>(a, b),)*
+                _ => dot_any(a, b),
+            }
+        };
+    }
+    fixed!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// [`dot`] over the first `N` entries (the same sums, unrolled).
+#[inline(always)]
+fn dot_n<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
+    dot_any(&a[..N], &b[..N])
+}
+
+/// [`dot`] for any length.
+#[inline(always)]
+fn dot_any(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());

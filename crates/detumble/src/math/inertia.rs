@@ -107,14 +107,48 @@ impl SpatialInertia {
     }
 
     /// The 6 x 6 matrix in `[ang; lin]` order.
+    #[inline]
     pub fn to_matrix(&self) -> Mat6 {
-        let mut m = Mat6::zeros();
-        let hx = skew(&self.h);
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i_o);
-        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Mat3::identity() * self.mass));
-        m
+        let (o, [x, y, z], m) = (&self.i_o, [self.h.x, self.h.y, self.h.z], self.mass);
+        // column-major: [[i_o, [h x]], [[h x]^T, m 1]], [h x] = [[0, -z, y], [z, 0, -x], [-y, x, 0]]
+        Mat6::from_column_slice(&[
+            o[(0, 0)],
+            o[(1, 0)],
+            o[(2, 0)],
+            0.0,
+            -z,
+            y, //
+            o[(0, 1)],
+            o[(1, 1)],
+            o[(2, 1)],
+            z,
+            0.0,
+            -x, //
+            o[(0, 2)],
+            o[(1, 2)],
+            o[(2, 2)],
+            -y,
+            x,
+            0.0, //
+            0.0,
+            z,
+            -y,
+            m,
+            0.0,
+            0.0, //
+            -z,
+            0.0,
+            x,
+            0.0,
+            m,
+            0.0, //
+            y,
+            -x,
+            0.0,
+            0.0,
+            0.0,
+            m,
+        ])
     }
 
     /// Kinetic energy of a body moving with twist `v` \[J\].

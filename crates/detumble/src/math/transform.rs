@@ -135,17 +135,36 @@ impl Transform {
     /// origin `trans` away (the second half of RBDA eq. 2.66, `P = [trans x]`).
     #[inline(always)]
     fn shift_blocks(trans: &Vec3, ar: &Mat3, br: &Mat3, cr: &Mat3) -> Mat6 {
-        let p = skew(trans);
-        let pbt = p * br.transpose();
-        let pc = p * cr;
+        // products with P = [trans x] as cross products (P has six non-zeros), and
+        // (P C) P = -(P (P C)^T)^T since P^T = -P
+        let cross_cols = |m: &Mat3| {
+            Mat3::from_columns(&[
+                trans.cross(&m.column(0).into_owned()),
+                trans.cross(&m.column(1).into_owned()),
+                trans.cross(&m.column(2).into_owned()),
+            ])
+        };
+        let pbt = cross_cols(&br.transpose());
+        let pc = cross_cols(cr);
+        let pcp = -cross_cols(&pc.transpose()).transpose();
         let b_new = br + pc;
-        let a_new = ar + pbt + pbt.transpose() - pc * p;
+        let a_new = ar + pbt + pbt.transpose() - pcp;
         let mut out = Mat6::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_new);
         out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_new);
         out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_new.transpose());
         out.fixed_view_mut::<3, 3>(3, 3).copy_from(cr);
         out
+    }
+
+    /// [`Transform::act_mat6`] for a transform whose rotation is the identity (a pure
+    /// translation by `trans`): only the shift of the reference point.
+    #[inline]
+    pub fn act_mat6_translation(&self, i_b: &Mat6) -> Mat6 {
+        let a = i_b.fixed_view::<3, 3>(0, 0).into_owned();
+        let b = i_b.fixed_view::<3, 3>(0, 3).into_owned();
+        let c = i_b.fixed_view::<3, 3>(3, 3).into_owned();
+        Self::shift_blocks(&self.trans, &a, &b, &c)
     }
 
     /// Expresses a general symmetric 6 x 6 spatial operator (e.g. an articulated-body

@@ -95,14 +95,20 @@ pub struct DofTree {
 
 impl DofTree {
     /// Builds from a parent array (`parent[k] < k`).
+    ///
+    /// # Panics
+    /// If a parent does not precede its child: every ancestor run of DOF `k` then lies in
+    /// `0..k`, which the factorization's unchecked indexing relies on.
     pub fn new(parent: Vec<Option<usize>>) -> Self {
+        for (k, p) in parent.iter().enumerate() {
+            assert!(p.is_none_or(|i| i < k), "DofTree: the parent of DOF {k} does not precede it");
+        }
         let mut ancestors = Vec::new();
         let mut start = Vec::with_capacity(parent.len() + 1);
         for k in 0..parent.len() {
             start.push(ancestors.len());
             let mut p = parent[k];
             while let Some(i) = p {
-                debug_assert!(i < k, "parents precede children");
                 ancestors.push(i);
                 p = parent[i];
             }
@@ -258,6 +264,13 @@ impl Model {
             }
         }
         body.placement.compose(&body.joint.transform(q_joint))
+    }
+
+    /// Whether body `i`'s joint placement is a pure translation (its rotation exactly the
+    /// identity).
+    #[inline]
+    pub fn placement_is_translation(&self, i: usize) -> bool {
+        self.placement_translation_only[i]
     }
 
     /// Whether body `i` carries no inertia at all (a massless frame between joints, such as
