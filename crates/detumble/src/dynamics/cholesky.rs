@@ -197,4 +197,26 @@ mod tests {
             assert!(err < 1e-10, "seed {seed}: relative error {err:e}");
         }
     }
+
+    /// The factorization's unchecked indexing relies on every ancestor run of DOF `k` lying in
+    /// `0..k`: a parent array that breaks it (a parent after its child, a cycle) is refused
+    /// when the tree is built, and a matrix of the wrong size when it is factorized.
+    #[test]
+    fn trees_and_matrices_that_break_the_invariant_are_refused() {
+        let caught = |f: fn()| std::panic::catch_unwind(f).is_err();
+        assert!(caught(|| {
+            DofTree::new(vec![None, Some(2), Some(0)]);
+        }));
+        assert!(caught(|| {
+            DofTree::new(vec![None, Some(1)]);
+        }));
+        assert!(caught(|| {
+            let tree = DofTree::new(vec![None, Some(0), Some(1)]);
+            let _ = ltdl_in_place(&mut DMatrix::identity(2, 2), &tree);
+        }));
+        // a valid tree and matrix still factorize
+        let tree = DofTree::new(vec![None, Some(0), Some(0)]);
+        let mut h = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 1.0, 1.0, 3.0, 0.0, 1.0, 0.0, 2.0]);
+        assert!(ltdl_in_place(&mut h, &tree).is_ok());
+    }
 }
