@@ -119,6 +119,38 @@ fn inertia_forms_and_transport_agree() {
     assert!(neg.check_physical().unwrap_err().contains("negative mass"));
 }
 
+/// The planar turn of an inertia is the general one by the rotation's matrix, exactly (the
+/// same products less the zeros and ones, each off-diagonal entry from the same row), for every
+/// axis and quadrant, on inertias whose rotational part is symmetric only to round-off; rotating
+/// then shifting is the rigid transport.
+#[test]
+fn the_planar_turn_of_an_inertia_is_the_general_one() {
+    use detumble::math::Planar;
+    fn check<const K: usize>(i: &SpatialInertia, q: f64) {
+        let p = Planar::<K>::of_angle(q, if q > 0.5 { -1.0 } else { 1.0 });
+        let (a, b) = (i.rotated_planar(&p), i.rotated(&p.matrix()));
+        assert!(a.i_o == b.i_o && a.h == b.h && a.mass == b.mass, "K = {K}, q = {q}: {a:?} against {b:?}");
+    }
+    let mut rng = Rng::new(7);
+    for n in 0..N {
+        let mut i = rng.inertia();
+        // (a composite's i_o is symmetric to round-off only: break it by a few ulps)
+        i.i_o[(1, 0)] *= 1.0 + 4.0 * f64::EPSILON;
+        i.i_o[(2, 1)] *= 1.0 - 2.0 * f64::EPSILON;
+        i.i_o[(0, 2)] *= 1.0 + 2.0 * f64::EPSILON;
+        let q = -3.0 + 6.0 * n as f64 / N as f64;
+        check::<0>(&i, q);
+        check::<1>(&i, q);
+        check::<2>(&i, q);
+        let x = transform(&mut rng);
+        assert_relative_eq!(
+            i.rotated(&x.rot).translated(&x.trans).to_matrix(),
+            i.transformed(&x).to_matrix(),
+            epsilon = TOL
+        );
+    }
+}
+
 #[test]
 fn exponential_and_logarithm_maps() {
     let mut rng = Rng::new(5);

@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm for the joint-space mass matrix (RBDA Table 6.2).
 
 use super::Data;
-use crate::math::{Force, Motion, SpatialInertia, Vec3};
+use crate::math::{Force, Motion, Planar, SpatialInertia, Transform};
 use crate::model::{Joint, LinkKind, Model};
 use nalgebra::DMatrix;
 
@@ -40,28 +40,28 @@ pub fn fill_lower_triangle(model: &Model, data: &mut Data) {
     }
 }
 
-/// CRBA on placements already in `data.world_from_body`: the upper triangle of `M` on its
-/// pattern, as [`crba_upper`] leaves it.
+/// CRBA on placements already in `data.world_from_body` and `data.parent_from_body`: the
+/// upper triangle of `M` on its pattern, as [`crba_upper`] leaves it.
 ///
-/// Composite inertias are accumulated in **world-aligned axes about each body's own origin**
-/// (every parallel-axis shift is a local link offset, so the round-off is that of a local
-/// CRBA; about the world origin, light links far from it would lose ~1e-8 relative). Each row's
-/// force `F = Ic_i S_i` is then moved once to the world origin, where the motion subspaces are
-/// also expressed, so `M_jk = S_j . F` costs one dot product per ancestor DOF (Pinocchio's
-/// WORLD convention for the products); the entries of DOF `k` fill column `k` above the
-/// diagonal, contiguous in memory. A revolute joint about a coordinate axis behind a
-/// translation-only placement has `S` = a column of the body's rotation and `F` without the
-/// linear part of `S`.
+/// Composite inertias are accumulated **in each body's own frame** (RBDA Table 6.2: `Ic_i`
+/// starts as body `i`'s inertia and is moved into its parent's frame by `X_up`, every shift a
+/// local link offset, so the round-off is that of a local CRBA). A revolute joint about a
+/// coordinate axis behind a translation-only placement turns it by a planar congruence
+/// ([`SpatialInertia::rotated_planar`]), and its row's force `F = Ic_i S_i` is a column of
+/// `Ic_i`. `F` is then expressed once in world axes about the world origin, where the motion
+/// subspaces are also expressed, so `M_jk = S_j . F` costs one dot product per ancestor DOF
+/// (Pinocchio's WORLD convention for the products); the entries of DOF `k` fill column `k`
+/// above the diagonal, contiguous in memory. A free root's own block is its composite inertia,
+/// and its rows for the DOFs below it are `F` in the root's frame.
 pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
     let bodies = model.bodies();
     let links = model.links();
     for (i, link) in links.iter().enumerate() {
+        data.ic[i] = bodies[i].inertia;
         let x = &data.world_from_body[i];
-        data.ic[i] = if model.is_massless(i) { SpatialInertia::ZERO } else { bodies[i].inertia.rotated(&x.rot) };
         match link.kind {
             LinkKind::RevAxis { axis, sign } => {
                 let ang = x.rot.column(axis) * sign;
-                data.s_axes[link.v] = Motion::new(ang, Vec3::zeros());
                 data.s_world[link.v] = Motion::new(ang, x.trans.cross(&ang));
             }
             LinkKind::General => {
@@ -69,39 +69,55 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
                     // S in world axes about the body's origin, then about the world origin (as
                     // `act_motion` does)
                     let s = bodies[i].joint.subspace_column(k);
-                    let r = Motion::new(x.rot * s.ang, x.rot * s.lin);
-                    data.s_axes[link.v + k] = r;
-                    data.s_world[link.v + k] = Motion::new(r.ang, r.lin + x.trans.cross(&r.ang));
+                    data.s_world[link.v + k] = x.act_motion(&s);
                 }
             }
         }
     }
     let tree = model.dof_tree();
     let n = model.nv();
-    // a free root's six columns are the unit twists of its body frame: its row of `M` is
-    // `F` in that frame, one transform instead of six dot products
+    // a free root's six columns are the unit twists of its body frame: its block of `M` is its
+    // composite inertia, and its rows of the columns below it `F` in that frame
     let free_root = matches!(bodies.first(), Some(b) if b.parent.is_none() && b.joint == Joint::Free);
     let world_from_root = data.world_from_body.first().copied().unwrap_or_default();
     let m = data.mass_matrix.as_mut_slice();
+    // the composite of the body processed next (`i - 1`) when it is the parent: carried in
+    // registers, not stored and at once reloaded
+    let mut carry = None;
     for i in (0..model.nb()).rev() {
         let link = &links[i];
-        let ic = data.ic[i];
-        let x = data.world_from_body[i];
+        let ic = match carry.take() {
+            Some(c) => {
+                let ic = data.ic[i] + c;
+                data.ic[i] = ic;
+                ic
+            }
+            None => data.ic[i],
+        };
+        if free_root && i == 0 {
+            let block = ic.to_matrix();
+            for k in 0..6 {
+                m[k * n..k * n + k + 1].copy_from_slice(&block.as_slice()[k * 6..k * 6 + k + 1]);
+            }
+            continue;
+        }
+        let x = &data.world_from_body[i];
         for k in link.v..link.v + link.nv {
-            // F = Ic_i S_k about p_i (world axes), then about the world origin
-            let sk = &data.s_axes[k];
+            // F = Ic_i S_k in the body's frame, then in world axes about the world origin
             let f = match link.kind {
-                LinkKind::RevAxis { .. } => Force::new(ic.i_o * sk.ang, sk.ang.cross(&ic.h)),
-                LinkKind::General => ic.mul_motion(sk),
+                LinkKind::RevAxis { axis: 0, sign } => axis_force::<0>(&ic, sign),
+                LinkKind::RevAxis { axis: 1, sign } => axis_force::<1>(&ic, sign),
+                LinkKind::RevAxis { sign, .. } => axis_force::<2>(&ic, sign),
+                LinkKind::General => ic.mul_motion(&bodies[i].joint.subspace_column(k - link.v)),
             };
-            let f = Force::new(f.ang + x.trans.cross(&f.lin), f.lin);
+            let f = x.act_force(&f);
             // column k: M(j, k) = S_j . F for k and its ancestor DOFs j (a DOF below the free
             // root has all six of its DOFs among its ancestors, the last run starting at 0)
             let col = &mut m[k * n..(k + 1) * n];
             let s_world = &data.s_world[..n];
             col[k] = s_world[k].dot(&f);
             let runs = tree.ancestor_runs(k);
-            let below_root = free_root && k >= 6 && runs.last().is_some_and(|r| r.start == 0);
+            let below_root = free_root && runs.last().is_some_and(|r| r.start == 0);
             let stop = if below_root { 6 } else { 0 };
             for r in runs {
                 let lo = r.start.max(stop).min(r.end);
@@ -115,10 +131,40 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
                 col[3..6].copy_from_slice(fb.lin.as_slice());
             }
         }
-        // accumulate the composite inertia into the parent, shifted to the parent's origin
+        // accumulate the composite inertia into the parent, in the parent's frame
         if let Some(p) = link.parent {
-            let c = data.ic[i].translated(&(x.trans - data.world_from_body[p].trans));
-            data.ic[p] += c;
+            let c = match link.kind {
+                LinkKind::RevAxis { axis: 0, .. } => {
+                    rotated_planar::<0>(&ic, &data.parent_from_body[i]).translated(&link.trans)
+                }
+                LinkKind::RevAxis { axis: 1, .. } => {
+                    rotated_planar::<1>(&ic, &data.parent_from_body[i]).translated(&link.trans)
+                }
+                LinkKind::RevAxis { .. } => rotated_planar::<2>(&ic, &data.parent_from_body[i]).translated(&link.trans),
+                LinkKind::General => {
+                    // (turned, then shifted: the products of the planar case above, up to its
+                    // skipped zeros and ones)
+                    let x = &data.parent_from_body[i];
+                    ic.rotated(&x.rot).translated(&x.trans)
+                }
+            };
+            if p + 1 == i {
+                carry = Some(c);
+            } else {
+                data.ic[p] += c;
+            }
         }
     }
+}
+
+/// `ic` turned into the parent's axes by the joint rotation about `e_K` of `parent_from_body`.
+#[inline(always)]
+fn rotated_planar<const K: usize>(ic: &SpatialInertia, parent_from_body: &Transform) -> SpatialInertia {
+    ic.rotated_planar(&Planar::<K>::of_matrix(&parent_from_body.rot))
+}
+
+/// `Ic S` for `S = sign e_K` (angular): column `K` of `i_o` and `sign e_K x h`.
+#[inline(always)]
+fn axis_force<const K: usize>(ic: &SpatialInertia, sign: f64) -> Force {
+    Force::new(ic.i_o.column(K) * sign, Planar::<K>::cross_axis(&ic.h) * -sign)
 }

@@ -21,15 +21,12 @@ pub struct Data {
     pub f: Vec<Force>,
     /// Joint torques from RNEA [N m or N], length `nv`.
     pub tau: DVector<f64>,
-    /// Composite rigid-body inertia of each subtree, world-aligned axes about the body's
-    /// origin; computed by CRBA.
+    /// Composite rigid-body inertia of each subtree, in the body's own frame (about its
+    /// origin); computed by CRBA.
     pub ic: Vec<SpatialInertia>,
     /// Motion-subspace column of each DOF in world coordinates (about the world origin);
     /// computed by CRBA.
     pub s_world: Vec<Motion>,
-    /// Motion-subspace column of each DOF in world-aligned axes about its body's origin;
-    /// computed by CRBA.
-    pub s_axes: Vec<Motion>,
     /// Joint-space mass matrix `M(q)`, `nv x nv` [kg, kg m, kg m^2]: full symmetric after
     /// [`crba`](fn@super::crba), the upper triangle only (the strict lower one left as it was) after
     /// [`super::crba_upper`], `forward_dynamics_crba` and the reduced dynamics.
@@ -80,7 +77,6 @@ impl Data {
             tau: DVector::zeros(nv),
             ic: vec![SpatialInertia::ZERO; nb],
             s_world: vec![Motion::ZERO; nv],
-            s_axes: vec![Motion::ZERO; nv],
             mass_matrix: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
             chol: DMatrix::zeros(nv, nv),

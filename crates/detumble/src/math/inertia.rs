@@ -1,6 +1,6 @@
 //! Rigid-body spatial inertia (RBDA §2.13), stored compactly about the frame origin.
 
-use super::{skew, Force, Mat3, Mat6, Motion, Transform, Vec3};
+use super::{skew, Force, Mat3, Mat6, Motion, Planar, Transform, Vec3};
 
 /// Spatial inertia of a rigid body expressed in some frame `F`, about `F`'s origin.
 ///
@@ -89,6 +89,35 @@ impl SpatialInertia {
         let e = |a: usize, b: usize| ri[(a, 0)] * rot[(b, 0)] + ri[(a, 1)] * rot[(b, 1)] + ri[(a, 2)] * rot[(b, 2)];
         let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
         SpatialInertia { mass: self.mass, h: rot * self.h, i_o: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
+    }
+
+    /// The same inertia in axes turned by the rotation `r` about the coordinate axis `K`
+    /// ([`SpatialInertia::rotated`] by `r`'s matrix, the same products less its zeros and ones,
+    /// so the two agree exactly): the congruence touches the plane `(I, J)` only, five
+    /// distinct entries of `i_o` and two of `h`.
+    #[inline]
+    pub fn rotated_planar<const K: usize>(&self, r: &Planar<K>) -> SpatialInertia {
+        let (i, j) = ((K + 1) % 3, (K + 2) % 3);
+        let (c, s) = (r.c, r.s);
+        let o = &self.i_o;
+        // rows I and J of r i_o (row K is i_o's own)
+        let ro = |b: usize| (c * o[(i, b)] - s * o[(j, b)], s * o[(i, b)] + c * o[(j, b)]);
+        let ((ri_i, rj_i), (ri_j, rj_j), (ri_k, rj_k)) = (ro(i), ro(j), ro(K));
+        // then (r i_o) r^T, each off-diagonal entry from the row of its lower index as
+        // `rotated` takes it
+        let nii = c * ri_i - s * ri_j;
+        let njj = s * rj_i + c * rj_j;
+        let nij = if i < j { s * ri_i + c * ri_j } else { c * rj_i - s * rj_j };
+        let nik = if i < K { ri_k } else { c * o[(K, i)] - s * o[(K, j)] };
+        let njk = if j < K { rj_k } else { s * o[(K, i)] + c * o[(K, j)] };
+        let mut out = Mat3::zeros();
+        out[(K, K)] = o[(K, K)];
+        out[(i, i)] = nii;
+        out[(j, j)] = njj;
+        (out[(i, j)], out[(j, i)]) = (nij, nij);
+        (out[(i, K)], out[(K, i)]) = (nik, nik);
+        (out[(j, K)], out[(K, j)]) = (njk, njk);
+        SpatialInertia { mass: self.mass, h: r.mul(&self.h), i_o: out }
     }
 
     /// The same inertia about a point at `-d` in this frame's axes (`a_from_f` a pure
