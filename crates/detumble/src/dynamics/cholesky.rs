@@ -30,33 +30,47 @@ pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
         let base = s.as_mut_ptr();
         for (t, run) in runs.iter().enumerate() {
             let later = &runs[t + 1..];
-            for i in run.clone().rev() {
-                // H(k, i) lives at (i, k); update row i on itself and its own ancestors j:
-                // H(i, j) at (j, i) (their entries of column k are still H's, overwritten
-                // only at their own turn); the diagonal is the last entry of the first axpy.
+            let lo = run.start;
+            // the ancestors i of the run two at a time, nearest first: H(k, i) lives at (i, k);
+            // row i is updated on itself and its own ancestors j, H(i, j) at (j, i) (their
+            // entries of column k are still H's, overwritten only at their own turn); the two
+            // rows share the reads of column k, and the nearer one's diagonal is its last
+            // entry. Each entry gets the single-row update `x + (-a) y`.
+            let mut i = run.end;
+            while i > lo {
                 // SAFETY: `DofTree::new` guarantees every ancestor run of k lies in 0..k, so
-                // i < k < n and each range below lies in 0..i + 1: the entries of column i
-                // (written) and of column k (read) are in bounds of the n x n matrix and
-                // disjoint, and no other reference to `s` is alive here
+                // the rows i1 >= i0 >= lo are below k < n and each range below lies in
+                // 0..i1 + 1: the entries of columns i1 and i0 (written) and of column k (read)
+                // are in bounds of the n x n matrix and pairwise disjoint, and no other
+                // reference to `s` is alive here
                 unsafe {
                     let col_k = base.add(k * n);
-                    let col_i = base.add(i * n);
-                    let a = *col_k.add(i) * inv_hkk;
-                    let lo = run.start;
-                    axpy(
-                        std::slice::from_raw_parts_mut(col_i.add(lo), i + 1 - lo),
-                        -a,
-                        std::slice::from_raw_parts(col_k.add(lo), i + 1 - lo),
-                    );
-                    for r in later {
-                        let len = r.end - r.start;
-                        axpy(
-                            std::slice::from_raw_parts_mut(col_i.add(r.start), len),
-                            -a,
-                            std::slice::from_raw_parts(col_k.add(r.start), len),
-                        );
+                    let y = |r: &std::ops::Range<usize>| std::slice::from_raw_parts(col_k.add(r.start), r.len());
+                    let x = |c: usize, r: &std::ops::Range<usize>| {
+                        std::slice::from_raw_parts_mut(base.add(c * n + r.start), r.len())
+                    };
+                    if i - lo >= 2 {
+                        let (i1, i0) = (i - 1, i - 2);
+                        let (a1, a0) = (*col_k.add(i1) * inv_hkk, *col_k.add(i0) * inv_hkk);
+                        let own = lo..i0 + 1;
+                        axpy2(x(i1, &own), x(i0, &own), -a1, -a0, y(&own));
+                        *base.add(i1 * n + i1) += -a1 * *col_k.add(i1);
+                        for r in later {
+                            axpy2(x(i1, r), x(i0, r), -a1, -a0, y(r));
+                        }
+                        (*col_k.add(i1), *col_k.add(i0)) = (a1, a0);
+                        i -= 2;
+                    } else {
+                        let i0 = i - 1;
+                        let a0 = *col_k.add(i0) * inv_hkk;
+                        let own = lo..i0 + 1;
+                        axpy(x(i0, &own), -a0, y(&own));
+                        for r in later {
+                            axpy(x(i0, r), -a0, y(r));
+                        }
+                        *col_k.add(i0) = a0;
+                        i -= 1;
                     }
-                    *col_k.add(i) = a;
                 }
             }
         }
@@ -84,6 +98,37 @@ fn axpy(x: &mut [f64], alpha: f64, y: &[f64]) {
         };
     }
     fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// `x1 += alpha1 y` and `x2 += alpha2 y` over equal-length slices, each entry as [`axpy`]
+/// updates it (one read of `y` for both), dispatched on the length as [`axpy`] is.
+#[inline(always)]
+fn axpy2(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: f64, y: &[f64]) {
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match y.len() {
+                0 => {}
+                $($n => axpy2_n::<$n>(x1, x2, alpha1, alpha2, y),)*
+                _ => {
+                    for ((x1, x2), y) in x1.iter_mut().zip(x2.iter_mut()).zip(y) {
+                        *x1 += alpha1 * y;
+                        *x2 += alpha2 * y;
+                    }
+                }
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// [`axpy2`] over the first `N` entries.
+#[inline(always)]
+fn axpy2_n<const N: usize>(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: f64, y: &[f64]) {
+    let (x1, x2, y) = (&mut x1[..N], &mut x2[..N], &y[..N]);
+    for j in 0..N {
+        x1[j] += alpha1 * y[j];
+        x2[j] += alpha2 * y[j];
+    }
 }
 
 /// `x += alpha y` over the first `N` entries.
@@ -196,6 +241,54 @@ mod tests {
             let err = (nalgebra::DVector::from_vec(x) - &dense).amax() / dense.amax();
             assert!(err < 1e-10, "seed {seed}: relative error {err:e}");
         }
+    }
+
+    /// The factorization, with its runs, two-row updates and length dispatch, is the textbook
+    /// loop of RBDA Table 6.3 (one ancestor row at a time, one entry at a time) bit for bit:
+    /// each entry gets the same updates from the same operands in the same order. On random
+    /// branched trees (chains, forks, free and fixed roots) and the paper robot.
+    #[test]
+    fn the_factor_is_the_textbook_loops_bit_for_bit() {
+        fn textbook(h: &mut DMatrix<f64>, tree: &DofTree) {
+            for k in (0..tree.len()).rev() {
+                let inv = 1.0 / h[(k, k)];
+                let anc = tree.ancestors(k);
+                for (t, &i) in anc.iter().enumerate() {
+                    // H(k, i) at (i, k); row i on itself and on its ancestors j, H(i, j) at (j, i)
+                    let a = h[(i, k)] * inv;
+                    h[(i, i)] += -a * h[(i, k)];
+                    for &j in &anc[t + 1..] {
+                        h[(j, i)] += -a * h[(j, k)];
+                    }
+                    h[(i, k)] = a;
+                }
+            }
+        }
+        let mut models: Vec<_> = (0..30).map(|seed| random_tree(seed, TreeOptions::default())).collect();
+        let urdf = include_str!("../../../../models/dual_arm.urdf");
+        models.push(crate::model::urdf::parse_urdf(urdf, crate::model::urdf::RootJoint::Free).unwrap());
+        let mut checked = 0;
+        for (seed, model) in models.iter().enumerate() {
+            let tree = model.dof_tree();
+            let mut rng = Rng::new(seed as u64 + 77);
+            let mut data = Data::new(model);
+            let m = crba(model, &mut data, &random_configuration(model, &mut rng)).clone();
+            let (mut fast, mut slow) = (m.clone(), m.clone());
+            ltdl_in_place(&mut fast, tree).unwrap();
+            textbook(&mut slow, tree);
+            for k in 0..tree.len() {
+                for &j in tree.ancestors(k).iter().chain([k].iter()) {
+                    assert!(
+                        fast[(j, k)] == slow[(j, k)],
+                        "model {seed}: entry ({j}, {k}) {:e} against {:e}",
+                        fast[(j, k)],
+                        slow[(j, k)]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 2_000, "{checked} entries");
     }
 
     /// The factorization's unchecked indexing relies on every ancestor run of DOF `k` lying in

@@ -25,10 +25,11 @@ pub fn forward_dynamics_crba<'d>(
     let zero = std::mem::take(&mut data.ddq);
     rnea(model, data, q, v, zero.as_slice(), f_ext);
     data.ddq = zero;
-    data.bias.copy_from(&data.tau);
-    // M(q) on the placements that RNEA just computed
+    data.bias.as_mut_slice().copy_from_slice(data.tau.as_slice());
+    // M(q) on the placements that RNEA just computed (copied as one slice: nalgebra's
+    // `copy_from` goes entry by entry, with two loop counters)
     crba_from_placements(model, data);
-    data.chol.copy_from(&data.mass_matrix);
+    data.chol.as_mut_slice().copy_from_slice(data.mass_matrix.as_slice());
     ltdl_in_place(&mut data.chol, model.dof_tree())?;
     for (k, x) in data.ddq.iter_mut().enumerate() {
         *x = tau[k] - data.bias[k];

@@ -98,7 +98,7 @@ pub fn reduced_forward_dynamics<'d>(
 ) -> Result<&'d nalgebra::DVector<f64>> {
     reduced_dynamics(model, data, q_r, v_r, f_ext);
     let tree = model.reduction().dof_tree();
-    data.chol_r.copy_from(&data.mass_matrix_r);
+    data.chol_r.as_mut_slice().copy_from_slice(data.mass_matrix_r.as_slice());
     ltdl_in_place(&mut data.chol_r, tree)?;
     for k in 0..tau_r.len() {
         data.ddq_r[k] = tau_r[k] - data.bias_r[k];

@@ -43,7 +43,7 @@ impl LinearlyImplicit {
         // the kinematics of this state are in rdata already (from `forces`)
         reduced_dynamics_on_kinematics(model, &mut w.rdata, &s.q, &s.v, Some(&w.f_robot));
         // implicit matrix and right-hand side
-        w.rdata.chol_r.copy_from(&w.rdata.mass_matrix_r);
+        w.rdata.chol_r.as_mut_slice().copy_from_slice(w.rdata.mass_matrix_r.as_slice());
         for (k, x) in self.rhs.iter_mut().enumerate() {
             *x = dt * (w.tau[k] - w.rdata.bias_r[k]);
         }

@@ -79,7 +79,7 @@ impl Rosenbrock2 {
             let (wk, s) = (&mut *p.fwd.work, &*p.plant);
             reduced_dynamics_on_kinematics(model, &mut wk.rdata, &s.q, &s.v, Some(&wk.f_robot));
             // M_n is needed again at stage 2, after the stage's dynamics overwrote it
-            self.m_start.copy_from(&wk.rdata.mass_matrix_r);
+            self.m_start.as_mut_slice().copy_from_slice(wk.rdata.mass_matrix_r.as_slice());
             self.w.factor_w(&wk.rdata.mass_matrix_r, gh, t, tree)?;
             // k1: kv[0] (velocity part), kv[1] (configuration part, tangent), z in z_rhs:
             // M r_v = tau - h, r_q = v, r_z = z_dot
@@ -127,7 +127,7 @@ impl Rosenbrock2 {
         {
             let wk = &mut *p.fwd.work;
             reduced_dynamics_on_kinematics(model, &mut wk.rdata, &self.xq, &self.xv, Some(&wk.f_robot));
-            wk.rdata.chol_r.copy_from(&wk.rdata.mass_matrix_r);
+            wk.rdata.chol_r.as_mut_slice().copy_from_slice(wk.rdata.mass_matrix_r.as_slice());
             ltdl_in_place(&mut wk.rdata.chol_r, tree).map_err(|source| SimError::Dynamics { t: t + h, source })?;
             for d in 0..nv {
                 self.scratch_nv[d] = wk.tau[d] - wk.rdata.bias_r[d];

@@ -141,7 +141,7 @@ impl WStage {
 
     /// Factors `W` again from the kept mass matrix with the present slopes and coefficient `c`.
     pub(crate) fn refactor(&mut self, c: f64, t: f64, tree: &DofTree) -> Result<(), SimError> {
-        self.w_factor.copy_from(&self.m_w);
+        self.w_factor.as_mut_slice().copy_from_slice(self.m_w.as_slice());
         for d in 0..self.slope_k.len() {
             self.diag_w[d] = self.diag_term(d, c);
             self.w_factor[(d, d)] += self.diag_w[d];
