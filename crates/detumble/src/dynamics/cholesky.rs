@@ -131,6 +131,35 @@ fn axpy2_n<const N: usize>(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: 
     }
 }
 
+/// `x = (x + alpha1 y1) + alpha2 y2` over equal-length slices: [`axpy`] with `y1`, then with
+/// `y2`, entry by entry in one pass; dispatched on the length as [`axpy`] is.
+#[inline(always)]
+fn axpy_two(x: &mut [f64], alpha1: f64, y1: &[f64], alpha2: f64, y2: &[f64]) {
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match x.len() {
+                0 => {}
+                $($n => axpy_two_n::<$n>(x, alpha1, y1, alpha2, y2),)*
+                _ => {
+                    for ((x, y1), y2) in x.iter_mut().zip(y1).zip(y2) {
+                        *x = (*x + alpha1 * y1) + alpha2 * y2;
+                    }
+                }
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// [`axpy_two`] over the first `N` entries.
+#[inline(always)]
+fn axpy_two_n<const N: usize>(x: &mut [f64], alpha1: f64, y1: &[f64], alpha2: f64, y2: &[f64]) {
+    let (x, y1, y2) = (&mut x[..N], &y1[..N], &y2[..N]);
+    for j in 0..N {
+        x[j] = (x[j] + alpha1 * y1[j]) + alpha2 * y2[j];
+    }
+}
+
 /// `x += alpha y` over the first `N` entries.
 #[inline(always)]
 fn axpy_n<const N: usize>(x: &mut [f64], alpha: f64, y: &[f64]) {
@@ -146,12 +175,28 @@ fn axpy_n<const N: usize>(x: &mut [f64], alpha: f64, y: &[f64]) {
 pub fn ltdl_solve_in_place(l: &DMatrix<f64>, tree: &DofTree, x: &mut [f64]) {
     let n = tree.len();
     let s = l.as_slice();
-    // L^T z = b (back substitution, leaves first)
-    for k in (0..n).rev() {
+    // L^T z = b (back substitution, leaves first); a DOF whose parent is the DOF before it
+    // goes with it: the child's update of the parent's entry first, then both updates of
+    // their common ancestors in one pass, each entry the child's then the parent's, as one
+    // after the other would do them
+    let parents = tree.parents();
+    let mut k = n;
+    while k > 0 {
+        k -= 1;
         let xk = x[k];
         let col = &s[k * n..(k + 1) * n];
-        for r in tree.ancestor_runs(k) {
-            axpy(&mut x[r.clone()], -xk, &col[r.clone()]);
+        if k > 0 && parents[k] == Some(k - 1) {
+            let p = k - 1;
+            x[p] += -xk * col[p];
+            let (xp, col_p) = (x[p], &s[p * n..(p + 1) * n]);
+            for r in tree.ancestor_runs(p) {
+                axpy_two(&mut x[r.clone()], -xk, &col[r.clone()], -xp, &col_p[r.clone()]);
+            }
+            k = p;
+        } else {
+            for r in tree.ancestor_runs(k) {
+                axpy(&mut x[r.clone()], -xk, &col[r.clone()]);
+            }
         }
     }
     // D y = z
@@ -245,8 +290,9 @@ mod tests {
 
     /// The factorization, with its runs, two-row updates and length dispatch, is the textbook
     /// loop of RBDA Table 6.3 (one ancestor row at a time, one entry at a time) bit for bit:
-    /// each entry gets the same updates from the same operands in the same order. On random
-    /// branched trees (chains, forks, free and fixed roots) and the paper robot.
+    /// each entry gets the same updates from the same operands in the same order; and so is
+    /// the solve's back substitution (Table 6.4). On random branched trees (chains, forks, free
+    /// and fixed roots) and the paper robot.
     #[test]
     fn the_factor_is_the_textbook_loops_bit_for_bit() {
         fn textbook(h: &mut DMatrix<f64>, tree: &DofTree) {
@@ -287,6 +333,27 @@ mod tests {
                     checked += 1;
                 }
             }
+            // the solve's back substitution (a DOF and its parent in one pass) against one
+            // ancestor at a time; the rest of the solve as the solve does it
+            let b = random_vector(model.nv(), 1.0, &mut rng);
+            let mut x_fast = b.clone();
+            ltdl_solve_in_place(&fast, tree, &mut x_fast);
+            let (n, l, mut x) = (tree.len(), &slow, b);
+            for k in (0..n).rev() {
+                let xk = x[k];
+                for &i in tree.ancestors(k) {
+                    x[i] += -xk * l[(i, k)];
+                }
+            }
+            for k in 0..n {
+                x[k] /= l[(k, k)];
+            }
+            for k in 0..n {
+                let col = &l.as_slice()[k * n..(k + 1) * n];
+                let acc: f64 = tree.ancestor_runs(k).iter().map(|r| dot(&col[r.clone()], &x[r.clone()])).sum();
+                x[k] -= acc;
+            }
+            assert!(x_fast.iter().zip(&x).all(|(a, b)| a == b), "model {seed}: the solves differ");
         }
         assert!(checked > 2_000, "{checked} entries");
     }
