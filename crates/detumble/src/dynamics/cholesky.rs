@@ -78,47 +78,50 @@ pub fn ltdl_in_place(h: &mut DMatrix<f64>, tree: &DofTree) -> Result<()> {
     Ok(())
 }
 
-/// `x += alpha y` over equal-length slices. The runs of a robot's tree are short, so lengths up
-/// to 16 dispatch to straight-line code for their length (a loop of unknown length is a
-/// vectorized body plus a scalar tail, whose set-up costs more than the work at these
-/// lengths); the sums are the same, entry by entry.
+/// `$fixed::<N>(args)` for a length `$len` of 0 to 16, `$any(args)` for any other: the
+/// runs of a robot's tree are short, and straight-line code for each length beats a loop of
+/// unknown length there (its vectorized body and scalar tail cost more to set up than the work).
+macro_rules! by_length {
+    ($len:expr, $fixed:ident, $any:ident, $args:tt) => {
+        by_length!(@ $len, $fixed, $any, $args, 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    };
+    (@ $len:expr, $fixed:ident, $any:ident, $args:tt, $($n:literal)*) => {
+        match $len {
+            $($n => $fixed::<$n> $args,)*
+            _ => $any $args,
+        }
+    };
+}
+
+/// `x += alpha y` over equal-length slices, dispatched on the length ([`by_length`]); the sums
+/// are the same, entry by entry, at every length.
 #[inline(always)]
 fn axpy(x: &mut [f64], alpha: f64, y: &[f64]) {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match x.len() {
-                0 => {}
-                $($n => axpy_n::<$n>(x, alpha, y),)*
-                _ => {
-                    for (x, y) in x.iter_mut().zip(y) {
-                        *x += alpha * y;
-                    }
-                }
-            }
-        };
+    by_length!(x.len(), axpy_n, axpy_any, (x, alpha, y))
+}
+
+/// [`axpy`] for any length.
+#[inline(always)]
+fn axpy_any(x: &mut [f64], alpha: f64, y: &[f64]) {
+    for (x, y) in x.iter_mut().zip(y) {
+        *x += alpha * y;
     }
-    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
 /// `x1 += alpha1 y` and `x2 += alpha2 y` over equal-length slices, each entry as [`axpy`]
 /// updates it (one read of `y` for both), dispatched on the length as [`axpy`] is.
 #[inline(always)]
 fn axpy2(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: f64, y: &[f64]) {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match y.len() {
-                0 => {}
-                $($n => axpy2_n::<$n>(x1, x2, alpha1, alpha2, y),)*
-                _ => {
-                    for ((x1, x2), y) in x1.iter_mut().zip(x2.iter_mut()).zip(y) {
-                        *x1 += alpha1 * y;
-                        *x2 += alpha2 * y;
-                    }
-                }
-            }
-        };
+    by_length!(y.len(), axpy2_n, axpy2_any, (x1, x2, alpha1, alpha2, y))
+}
+
+/// [`axpy2`] for any length.
+#[inline(always)]
+fn axpy2_any(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: f64, y: &[f64]) {
+    for ((x1, x2), y) in x1.iter_mut().zip(x2.iter_mut()).zip(y) {
+        *x1 += alpha1 * y;
+        *x2 += alpha2 * y;
     }
-    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
 /// [`axpy2`] over the first `N` entries.
@@ -135,20 +138,15 @@ fn axpy2_n<const N: usize>(x1: &mut [f64], x2: &mut [f64], alpha1: f64, alpha2: 
 /// `y2`, entry by entry in one pass; dispatched on the length as [`axpy`] is.
 #[inline(always)]
 fn axpy_two(x: &mut [f64], alpha1: f64, y1: &[f64], alpha2: f64, y2: &[f64]) {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match x.len() {
-                0 => {}
-                $($n => axpy_two_n::<$n>(x, alpha1, y1, alpha2, y2),)*
-                _ => {
-                    for ((x, y1), y2) in x.iter_mut().zip(y1).zip(y2) {
-                        *x = (*x + alpha1 * y1) + alpha2 * y2;
-                    }
-                }
-            }
-        };
+    by_length!(x.len(), axpy_two_n, axpy_two_any, (x, alpha1, y1, alpha2, y2))
+}
+
+/// [`axpy_two`] for any length.
+#[inline(always)]
+fn axpy_two_any(x: &mut [f64], alpha1: f64, y1: &[f64], alpha2: f64, y2: &[f64]) {
+    for ((x, y1), y2) in x.iter_mut().zip(y1).zip(y2) {
+        *x = (*x + alpha1 * y1) + alpha2 * y2;
     }
-    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
 /// [`axpy_two`] over the first `N` entries.
@@ -218,15 +216,7 @@ pub fn ltdl_solve_in_place(l: &DMatrix<f64>, tree: &DofTree, x: &mut [f64]) {
 /// dependent additions than one running sum).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match a.len() {
-                $($n => dot_n::<$n>(a, b),)*
-                _ => dot_any(a, b),
-            }
-        };
-    }
-    fixed!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    by_length!(a.len(), dot_n, dot_any, (a, b))
 }
 
 /// [`dot`] over the first `N` entries (the same sums, unrolled).
