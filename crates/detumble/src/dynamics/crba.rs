@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm for the joint-space mass matrix (RBDA Table 6.2).
 
 use super::Data;
-use crate::math::{Force, Motion, Planar, SpatialInertia, Transform};
+use crate::math::{Force, Motion, Planar, SpatialInertia};
 use crate::model::{Joint, LinkKind, Model};
 use nalgebra::DMatrix;
 
@@ -133,21 +133,16 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
         }
         // accumulate the composite inertia into the parent, in the parent's frame
         if let Some(p) = link.parent {
-            let c = match link.kind {
-                LinkKind::RevAxis { axis: 0, .. } => {
-                    rotated_planar::<0>(&ic, &data.parent_from_body[i]).translated(&link.trans)
-                }
-                LinkKind::RevAxis { axis: 1, .. } => {
-                    rotated_planar::<1>(&ic, &data.parent_from_body[i]).translated(&link.trans)
-                }
-                LinkKind::RevAxis { .. } => rotated_planar::<2>(&ic, &data.parent_from_body[i]).translated(&link.trans),
-                LinkKind::General => {
-                    // (turned, then shifted: the products of the planar case above, up to its
-                    // skipped zeros and ones)
-                    let x = &data.parent_from_body[i];
-                    ic.rotated(&x.rot).translated(&x.trans)
-                }
+            // turned, then shifted (the general turn takes the planar one's products, up to
+            // its skipped zeros and ones)
+            let x = &data.parent_from_body[i];
+            let turned = match link.kind {
+                LinkKind::RevAxis { axis: 0, .. } => ic.rotated_planar(&Planar::<0>::of_matrix(&x.rot)),
+                LinkKind::RevAxis { axis: 1, .. } => ic.rotated_planar(&Planar::<1>::of_matrix(&x.rot)),
+                LinkKind::RevAxis { .. } => ic.rotated_planar(&Planar::<2>::of_matrix(&x.rot)),
+                LinkKind::General => ic.rotated(&x.rot),
             };
+            let c = turned.translated(&x.trans);
             if p + 1 == i {
                 carry = Some(c);
             } else {
@@ -155,12 +150,6 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
             }
         }
     }
-}
-
-/// `ic` turned into the parent's axes by the joint rotation about `e_K` of `parent_from_body`.
-#[inline(always)]
-fn rotated_planar<const K: usize>(ic: &SpatialInertia, parent_from_body: &Transform) -> SpatialInertia {
-    ic.rotated_planar(&Planar::<K>::of_matrix(&parent_from_body.rot))
 }
 
 /// `Ic S` for `S = sign e_K` (angular): column `K` of `i_o` and `sign e_K x h`.
