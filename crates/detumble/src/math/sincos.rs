@@ -22,12 +22,20 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
     let (n, y0, y1) = reduce(x);
     let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
-    match n & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    quadrant(n, s, c)
+}
+
+/// `(sin, cos)` of `n pi/2 + y` from `s = sin y`, `c = cos y`: an odd `n` swaps them, and the
+/// sine is negated for `n mod 4` of 2 or 3, the cosine for 1 or 2. Selected by bit masks, not
+/// branches: the quadrant of a random joint angle is not predictable, and a jump table on it
+/// mispredicts most of the time.
+#[inline(always)]
+fn quadrant(n: i64, s: f64, c: f64) -> (f64, f64) {
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let swap = 0u64.wrapping_sub((n & 1) as u64);
+    let (s2, c2) = ((sb & !swap) | (cb & swap), (cb & !swap) | (sb & swap));
+    let (neg_s, neg_c) = (((n & 2) as u64) << 62, (((n + 1) & 2) as u64) << 62);
+    (f64::from_bits(s2 ^ neg_s), f64::from_bits(c2 ^ neg_c))
 }
 
 /// `x = n pi/2 + (y0 + y1)` for `pi/4 < |x| < 1e5`, `|y0| <= pi/4` (fdlibm's medium branch).
