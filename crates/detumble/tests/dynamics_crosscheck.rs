@@ -191,7 +191,12 @@ fn axis_aligned_tree(seed: u64, nb: usize, root: usize, twin: bool) -> Model {
             u if u < 0.92 => Joint::Prismatic { axis: axis(&mut rng) },
             _ => Joint::Spherical,
         };
-        let trans = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5));
+        let mut trans = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5));
+        if rng.uniform() < 0.4 {
+            // an offset along one axis, as most arm links have (`Link::along`)
+            let keep = rng.below(3);
+            (0..3).filter(|&c| c != keep).for_each(|c| trans[c] = 0.0);
+        }
         let inertia = if rng.uniform() < 0.1 { SpatialInertia::ZERO } else { rng.inertia() };
         b.add_body(format!("b{i}"), Some(parent), format!("j{i}"), joint, Transform::new(tilt, trans), inertia);
     }
@@ -210,7 +215,7 @@ fn the_axis_specialized_passes_are_the_general_ones() {
     use detumble::math::{Force, Vec3};
     use detumble::model::LinkKind;
     const TIGHT: f64 = 1e-15;
-    let (mut flipped, mut revolute_roots, mut worst) = (0, 0, 0.0_f64);
+    let (mut flipped, mut revolute_roots, mut along, mut worst) = (0, 0, 0, 0.0_f64);
     for seed in 0..60u64 {
         for root in 0..3 {
             let nb = 1 + (seed as usize * 7) % 30;
@@ -219,6 +224,8 @@ fn the_axis_specialized_passes_are_the_general_ones() {
             flipped +=
                 m.links().iter().filter(|l| matches!(l.kind, LinkKind::RevAxis { sign, .. } if sign < 0.0)).count();
             revolute_roots += usize::from(matches!(m.links()[0].kind, LinkKind::RevAxis { .. }));
+            along += m.links().iter().filter(|l| l.along.is_some()).count();
+            assert!(g.links().iter().all(|l| l.along.is_none()), "the twin shifts by the general vector");
             let mut rng = Rng::new(seed + 1000);
             let (mut dm, mut dg) = (Data::new(&m), Data::new(&g));
             let nv = m.nv();
@@ -258,5 +265,6 @@ fn the_axis_specialized_passes_are_the_general_ones() {
         }
     }
     assert!(flipped > 100 && revolute_roots > 10, "{flipped} -e_K axes, {revolute_roots} revolute roots");
+    assert!(along > 300, "{along} revolute links with an offset along one axis");
     eprintln!("axis-specialized against general passes: largest difference {worst:e}");
 }

@@ -151,6 +151,31 @@ fn the_planar_turn_of_an_inertia_is_the_general_one() {
     }
 }
 
+/// The shift of an inertia along a coordinate axis is the general shift by that vector,
+/// exactly (the same sums less their zero products, each off-diagonal entry from the same
+/// row; `==` also takes a zero of either sign as equal), for every axis and both directions,
+/// on inertias whose rotational part is symmetric only to round-off.
+#[test]
+fn the_shift_along_an_axis_is_the_general_one() {
+    fn check<const A: usize>(i: &SpatialInertia, dist: f64) {
+        let mut d = Vec3::zeros();
+        d[A] = dist;
+        let (a, b) = (i.translated_along::<A>(dist), i.translated(&d));
+        assert!(a.i_o == b.i_o && a.h == b.h && a.mass == b.mass, "A = {A}, d = {dist}: {a:?} against {b:?}");
+    }
+    let mut rng = Rng::new(8);
+    for _ in 0..N {
+        let mut i = rng.inertia();
+        i.i_o[(1, 0)] *= 1.0 + 4.0 * f64::EPSILON;
+        i.i_o[(2, 1)] *= 1.0 - 2.0 * f64::EPSILON;
+        i.i_o[(0, 2)] *= 1.0 + 2.0 * f64::EPSILON;
+        let dist = rng.range(-3.0, 3.0);
+        check::<0>(&i, dist);
+        check::<1>(&i, dist);
+        check::<2>(&i, dist);
+    }
+}
+
 #[test]
 fn exponential_and_logarithm_maps() {
     let mut rng = Rng::new(5);

@@ -135,6 +135,32 @@ impl SpatialInertia {
         SpatialInertia { mass: self.mass, h: g, i_o: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 
+    /// [`SpatialInertia::translated`] by `d = dist e_A` \[m\], a translation along the
+    /// coordinate axis `A`: the same sums less their zero products, so the two agree exactly
+    /// (up to the sign of a zero).
+    #[inline(always)]
+    pub fn translated_along<const A: usize>(&self, dist: f64) -> SpatialInertia {
+        let (i, j) = ((A + 1) % 3, (A + 2) % 3);
+        let (h, o) = (&self.h, &self.i_o);
+        let ga = h[A] + dist * self.mass;
+        let diag = dist * (h[A] + ga);
+        // e(a, b) = o(a, b) - (d_a g_b + h_a d_b): only row and column A are corrected, each
+        // off-diagonal entry as the general form takes it (from the row of its lower index)
+        let off = |b: usize| if A < b { o[(A, b)] - dist * h[b] } else { o[(b, A)] - h[b] * dist };
+        let (ai, aj) = (off(i), off(j));
+        let mut i_o = Mat3::zeros();
+        i_o[(A, A)] = o[(A, A)] - (dist * ga + h[A] * dist) + diag;
+        i_o[(i, i)] = o[(i, i)] + diag;
+        i_o[(j, j)] = o[(j, j)] + diag;
+        (i_o[(A, i)], i_o[(i, A)]) = (ai, ai);
+        (i_o[(A, j)], i_o[(j, A)]) = (aj, aj);
+        let ij = if i < j { o[(i, j)] } else { o[(j, i)] };
+        (i_o[(i, j)], i_o[(j, i)]) = (ij, ij);
+        let mut g = *h;
+        g[A] = ga;
+        SpatialInertia { mass: self.mass, h: g, i_o }
+    }
+
     /// The 6 x 6 matrix in `[ang; lin]` order.
     #[inline]
     pub fn to_matrix(&self) -> Mat6 {

@@ -6,12 +6,14 @@
 //! has none.
 
 pub mod joint;
+pub mod link;
 pub mod coupling;
 pub mod random;
 pub mod urdf;
 
 pub use coupling::{Coupling, CouplingFn};
 pub use joint::Joint;
+pub use link::{Link, LinkKind};
 
 use crate::error::{Error, Result};
 use crate::math::{SpatialInertia, Transform, Vec3};
@@ -32,52 +34,6 @@ pub struct Body {
     pub placement: Transform,
     /// Spatial inertia of the body, in the body frame.
     pub inertia: SpatialInertia,
-}
-
-/// How the dynamics passes specialize a body's joint, decided once at build.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LinkKind {
-    /// Revolute about `sign * e_axis` (`axis` 0, 1 or 2 for x, y, z) behind a translation-only
-    /// placement: `parent_from_body = (R_axis(sign q), placement translation)`.
-    RevAxis {
-        /// Index of the coordinate axis (0 x, 1 y, 2 z).
-        axis: usize,
-        /// Sign of the axis, +1 or -1.
-        sign: f64,
-    },
-    /// Any other joint or placement: the general `placement * X_J(q)`.
-    General,
-}
-
-/// The hot per-body data of the dynamics passes, flat in body order (Pinocchio keeps the same
-/// per-joint indices in its `JointModel`s).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Link {
-    /// Parent body index (`None` for a root).
-    pub parent: Option<usize>,
-    /// First configuration coordinate of the joint.
-    pub q: usize,
-    /// First velocity coordinate (DOF) of the joint.
-    pub v: usize,
-    /// Number of DOFs of the joint.
-    pub nv: usize,
-    /// Joint specialization.
-    pub kind: LinkKind,
-    /// Translation of the placement, parent body frame \[m\].
-    pub trans: Vec3,
-}
-
-impl Link {
-    fn new(body: &Body, q: usize, v: usize, translation_only: bool) -> Link {
-        let kind = match body.joint {
-            Joint::Revolute { axis } if translation_only => match crate::math::coordinate_axis(&axis) {
-                Some((axis, sign)) => LinkKind::RevAxis { axis, sign },
-                None => LinkKind::General,
-            },
-            _ => LinkKind::General,
-        };
-        Link { parent: body.parent, q, v, nv: body.joint.nv(), kind, trans: body.placement.trans }
-    }
 }
 
 /// The expanded parent array over degrees of freedom (RBDA §6.5) with every DOF's ancestor
