@@ -1,20 +1,20 @@
 //! Composite-rigid-body algorithm for the joint-space mass matrix (RBDA Table 6.2).
 
 use super::Data;
-use crate::math::{Force, Motion, Planar, SpatialInertia, Transform};
-use crate::model::{Joint, Link, LinkKind, Model};
+use crate::math::{Force, Planar, SpatialInertia, Vec3};
+use crate::model::{Joint, LinkKind, Model};
 use nalgebra::DMatrix;
 
 /// Joint-space mass matrix `M(q)` (full symmetric, `nv x nv`) into `data.mass_matrix`.
 ///
-/// Writes `data.parent_from_body`, `data.root_from_body`, `data.s_root` and `data.ic` on the
-/// way, and not `data.world_from_body`: `M` does not depend on where a tree's root is, so the
-/// pass works in each root's frame (as Pinocchio's `crba` in its LOCAL convention computes no
-/// world placements).
+/// Writes `data.parent_from_body` (of the bodies that have a parent) and `data.ic` on the way,
+/// and not `data.world_from_body`: the pass works in body frames only, where a root's place in
+/// the world does not enter (as Pinocchio's `crba` in its LOCAL convention computes no world
+/// placements).
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     debug_assert_eq!(q.len(), model.nq());
-    root_frame_pass(model, data, Some(q));
-    backward_pass(model, data, Frame::Root);
+    super::kinematics::joint_placements(model, data, q);
+    crba_from_placements(model, data);
     fill_lower_triangle(model, data);
     &data.mass_matrix
 }
@@ -25,8 +25,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
 /// the same fields as [`crba`](fn@crba).
 pub fn crba_upper<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     debug_assert_eq!(q.len(), model.nq());
-    root_frame_pass(model, data, Some(q));
-    backward_pass(model, data, Frame::Root);
+    super::kinematics::joint_placements(model, data, q);
+    crba_from_placements(model, data);
     &data.mass_matrix
 }
 
@@ -46,211 +46,118 @@ pub fn fill_lower_triangle(model: &Model, data: &mut Data) {
     }
 }
 
-/// CRBA on the kinematics already in `data` (`parent_from_body` and `world_from_body`, from
-/// [`super::forward_kinematics`] or RNEA): the upper triangle of `M` on its pattern, as
-/// [`crba_upper`] leaves it. The products are taken in world axes, where the placements
-/// already are (a pass into the root's frame would cost a composition per body, more than
-/// the free root's rows that it saves); writes `data.s_world` and `data.ic`.
+/// CRBA on the joint placements already in `data.parent_from_body` (from
+/// [`super::forward_kinematics`], RNEA or [`super::kinematics::joint_placements`]): the upper
+/// triangle of `M` on its pattern, as [`crba_upper`] leaves it. Writes `data.ic`.
+///
+/// Everything is in body frames. Composite inertias are accumulated in each body's own frame
+/// (`Ic_i` starts as body `i`'s inertia and is moved into its parent's frame by `X_up`), and so
+/// are the row forces `F_k = Ic_i S_k` of RBDA's inner loop: as the pass reaches body `i`, the
+/// forces of all the DOFs of its subtree (contiguous, `link.v..link.v_end`) are in `i`'s frame,
+/// where `M(j, k) = S_j . F_k` for `i`'s own DOFs `j`; then all of them move to the parent's
+/// frame at once (`F = X_up^* F`, Pinocchio's `Fcrb` block). The forces are kept by rows (a
+/// `6 x nv` matrix, each component contiguous over the DOFs), so that the move is one loop
+/// over the subtree's columns. A revolute joint about a coordinate axis behind a
+/// translation-only placement turns the composite by a planar congruence
+/// ([`SpatialInertia::rotated_planar`]) and the forces in one plane, its `F` is a column of
+/// `Ic_i` and its entries a component of the forces; an offset along one axis
+/// ([`crate::model::Link::along`]) shifts both with the zero products skipped. A free root's
+/// block of `M` is its composite inertia, and its rows for the DOFs below it are the forces
+/// in its frame.
 pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
     let bodies = model.bodies();
-    for (i, link) in model.links().iter().enumerate() {
-        let x = &data.world_from_body[i];
-        match link.kind {
-            LinkKind::RevAxis { axis, sign } => {
-                let ang = x.rot.column(axis) * sign;
-                data.s_frame[link.v] = Motion::new(ang, x.trans.cross(&ang));
-            }
-            LinkKind::General => {
-                for k in 0..link.nv {
-                    // S in world axes about the body's origin, then about the world origin (as
-                    // `act_motion` does)
-                    data.s_frame[link.v + k] = x.act_motion(&bodies[i].joint.subspace_column(k));
-                }
-            }
-        }
-    }
-    backward_pass(model, data, Frame::World);
-}
-
-/// The frame in which [`backward_pass`] takes the products `S_j . F`.
-#[derive(Clone, Copy, PartialEq)]
-enum Frame {
-    /// World axes about the world origin (the poses `data.world_from_body`).
-    World,
-    /// Each tree root's axes about its origin (the poses `data.root_from_body`).
-    Root,
-}
-
-/// The forward pass: each body's pose in the frame of its tree's root
-/// (`root_from_body = root_from_parent parent_from_body`, the identity for a root) and its
-/// joint's motion subspace there (into `data.s_frame`). With `q`, the joint placements `parent_from_body`
-/// are computed too (as [`super::forward_kinematics`] computes them); without, read from
-/// `data`.
-fn root_frame_pass(model: &Model, data: &mut Data, q: Option<&[f64]>) {
     let links = model.links();
-    for (i, link) in links.iter().enumerate() {
-        // the pose of the parent in the root's frame, `None` when the parent is the root (whose
-        // own frame it is: the composition with the identity is skipped)
-        let up = link.parent.filter(|&p| links[p].parent.is_some());
-        match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => axis_body::<0>(data, i, link, up, sign, q),
-            LinkKind::RevAxis { axis: 1, sign } => axis_body::<1>(data, i, link, up, sign, q),
-            LinkKind::RevAxis { sign, .. } => axis_body::<2>(data, i, link, up, sign, q),
-            LinkKind::General => general_body(model, data, i, up, q),
+    // (only a body with side children gathers their composites in `data.ic` before its turn)
+    for ((ic, body), link) in data.ic.iter_mut().zip(bodies).zip(links) {
+        if link.side_children {
+            *ic = body.inertia;
         }
     }
-}
-
-/// [`root_frame_pass`] for a revolute joint about `sign e_K` behind the translation
-/// `link.trans`; `up` is the parent when it is not a root.
-#[inline(always)]
-fn axis_body<const K: usize>(data: &mut Data, i: usize, link: &Link, up: Option<usize>, sign: f64, q: Option<&[f64]>) {
-    let r = match q {
-        Some(q) => {
-            let r = Planar::<K>::of_angle(q[link.q], sign);
-            data.parent_from_body[i] = Transform::new(r.matrix(), link.trans);
-            r
-        }
-        None => Planar::<K>::of_matrix(&data.parent_from_body[i].rot),
-    };
-    let x = match (link.parent, up) {
-        (_, Some(p)) => {
-            let w = &data.root_from_body[p];
-            let t = match link.along {
-                Some(a) => w.trans + w.rot.column(a) * link.trans[a],
-                None => w.trans + w.rot * link.trans,
-            };
-            Transform::new(r.left_mul(&w.rot), t)
-        }
-        (Some(_), None) => Transform::new(r.matrix(), link.trans),
-        (None, None) => Transform::IDENTITY,
-    };
-    let ang = x.rot.column(K) * sign;
-    data.s_frame[link.v] = Motion::new(ang, x.trans.cross(&ang));
-    data.root_from_body[i] = x;
-}
-
-/// [`root_frame_pass`] for any other joint.
-fn general_body(model: &Model, data: &mut Data, i: usize, up: Option<usize>, q: Option<&[f64]>) {
-    let body = &model.bodies()[i];
-    let x_up = match q {
-        Some(q) => {
-            let x = model.parent_from_body(i, &q[model.q_range(i)]);
-            data.parent_from_body[i] = x;
-            x
-        }
-        None => data.parent_from_body[i],
-    };
-    let x = match (body.parent, up) {
-        (_, Some(p)) => data.root_from_body[p].compose(&x_up),
-        (Some(_), None) => x_up,
-        (None, None) => Transform::IDENTITY,
-    };
-    if body.parent.is_none() && body.joint == Joint::Free {
-        // (a free root's subspace is never read: its block and rows are copied as they are)
-        data.root_from_body[i] = x;
-        return;
-    }
-    for k in 0..body.joint.nv() {
-        // S in the root's axes about the body's origin, then about the root's origin (as
-        // `act_motion` does)
-        data.s_frame[model.links()[i].v + k] = x.act_motion(&body.joint.subspace_column(k));
-    }
-    data.root_from_body[i] = x;
-}
-
-/// The backward pass (RBDA Table 6.2), the products in `frame`.
-///
-/// Composite inertias are accumulated **in each body's own frame** (`Ic_i` starts as body
-/// `i`'s inertia and is moved into its parent's frame by `X_up`, every shift a local link
-/// offset, so the round-off is that of a local CRBA). A revolute joint about a coordinate axis
-/// behind a translation-only placement turns it by a planar congruence
-/// ([`SpatialInertia::rotated_planar`]), and its row's force `F = Ic_i S_i` is a column of
-/// `Ic_i`. `F` is then expressed once in `frame`, where the motion subspaces are also
-/// expressed, so `M_jk = S_j . F` costs one dot product per ancestor DOF; the entries of DOF
-/// `k` fill column `k` above the diagonal, contiguous in memory. A free root's columns are the
-/// unit twists of its own frame: its block of `M` is its composite inertia, and its rows for
-/// the DOFs below it are `F` in that frame (`F` itself in [`Frame::Root`]).
-fn backward_pass(model: &Model, data: &mut Data, frame: Frame) {
-    let bodies = model.bodies();
-    let links = model.links();
-    for (ic, body) in data.ic.iter_mut().zip(bodies) {
-        *ic = body.inertia;
-    }
-    let tree = model.dof_tree();
     let n = model.nv();
-    let free_root = matches!(bodies.first(), Some(b) if b.parent.is_none() && b.joint == Joint::Free);
-    let poses = match frame {
-        Frame::World => &data.world_from_body,
-        Frame::Root => &data.root_from_body,
-    };
-    let s_frame = &data.s_frame[..n];
-    let world_from_root = data.world_from_body.first().copied().unwrap_or_default();
     let m = data.mass_matrix.as_mut_slice();
+    let fr = &mut data.f_rows[..6 * n];
+    // (the unchecked indexing below rests on these lengths and on the model's `v < v_end <= nv`)
+    assert_eq!(m.len(), n * n, "a workspace made for another model");
     // the composite of the body processed next (`i - 1`) when it is the parent: carried in
     // registers, not stored and at once reloaded
     let mut carry = None;
     for i in (0..model.nb()).rev() {
         let link = &links[i];
+        let own = if link.side_children { data.ic[i] } else { bodies[i].inertia };
         let ic = match carry.take() {
-            Some(c) => {
-                let ic = data.ic[i] + c;
-                data.ic[i] = ic;
-                ic
-            }
-            None => data.ic[i],
+            Some(c) => own + c,
+            None => own,
         };
-        if free_root && i == 0 {
-            let block = ic.to_matrix();
-            for k in 0..6 {
-                m[k * n..k * n + k + 1].copy_from_slice(&block.as_slice()[k * 6..k * 6 + k + 1]);
-            }
-            continue;
-        }
-        let x = &poses[i];
-        for k in link.v..link.v + link.nv {
-            // F = Ic_i S_k in the body's frame, then in `frame`
-            let f = match link.kind {
-                LinkKind::RevAxis { axis: 0, sign } => axis_force::<0>(&ic, sign),
-                LinkKind::RevAxis { axis: 1, sign } => axis_force::<1>(&ic, sign),
-                LinkKind::RevAxis { sign, .. } => axis_force::<2>(&ic, sign),
-                LinkKind::General => general_force(&ic, &bodies[i].joint, k - link.v),
-            };
-            let f = if frame == Frame::World || link.parent.is_some() { x.act_force(&f) } else { f };
-            // column k: M(j, k) = S_j . F for k and its ancestor DOFs j (a DOF below the free
-            // root has all six of its DOFs among its ancestors, the last run starting at 0)
-            let col = &mut m[k * n..(k + 1) * n];
-            col[k] = s_frame[k].dot(&f);
-            let runs = tree.ancestor_runs(k);
-            let below_root = free_root && runs.last().is_some_and(|r| r.start == 0);
-            let stop = if below_root { 6 } else { 0 };
-            for r in runs {
-                for j in r.start.max(stop)..r.end {
-                    // SAFETY: `DofTree::new` guarantees every ancestor run of k lies in 0..k,
-                    // and `col` and `s_frame` have length n > k
-                    unsafe { *col.get_unchecked_mut(j) = s_frame.get_unchecked(j).dot(&f) };
+        data.ic[i] = ic;
+        let (v0, end) = (link.v, link.v_end);
+        match link.kind {
+            LinkKind::RevAxis { axis: 0, sign } => axis_entries::<0>(fr, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { axis: 1, sign } => axis_entries::<1>(fr, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { sign, .. } => axis_entries::<2>(fr, m, n, v0, end, &ic, sign),
+            LinkKind::General => match &bodies[i].joint {
+                Joint::Free => {
+                    // S = the unit twists of the root's frame: the block is Ic, the rows the
+                    // forces themselves
+                    let block = ic.to_matrix();
+                    for k in 0..6 {
+                        m[(v0 + k) * n + v0..(v0 + k) * n + v0 + k + 1]
+                            .copy_from_slice(&block.as_slice()[k * 6..k * 6 + k + 1]);
+                    }
+                    for k in v0 + 6..end {
+                        for c in 0..6 {
+                            // SAFETY: k < end <= n and v0 + c < v0 + 6 <= k, so both indices
+                            // are below n n = m.len() and 6 n = fr.len() (asserted above)
+                            unsafe { *m.get_unchecked_mut(v0 + c + k * n) = *fr.get_unchecked(c * n + k) };
+                        }
+                    }
                 }
-            }
-            if below_root {
-                let f = if frame == Frame::World { world_from_root.act_inv_force(&f) } else { f };
-                col[..3].copy_from_slice(f.ang.as_slice());
-                col[3..6].copy_from_slice(f.lin.as_slice());
-            }
+                joint => {
+                    for k in 0..link.nv {
+                        put_column(fr, n, v0 + k, &general_force(&ic, joint, k));
+                    }
+                    for jj in 0..link.nv {
+                        let s = joint.subspace_column(jj).to_vector();
+                        let j = v0 + jj;
+                        for k in j..end {
+                            m[j + k * n] = (0..6).map(|c| s[c] * fr[c * n + k]).sum();
+                        }
+                    }
+                }
+            },
         }
-        // accumulate the composite inertia into the parent, in the parent's frame
+        // move the composite and the subtree's forces into the parent's frame
         if let Some(p) = link.parent {
-            // turned, then shifted (the general turn takes the planar one's products, up to
-            // its skipped zeros and ones)
             let x = &data.parent_from_body[i];
+            let rows = rows6(fr, n, v0, end);
+            macro_rules! planar {
+                ($k:literal) => {{
+                    let r = Planar::<$k>::of_matrix(&x.rot);
+                    match link.along {
+                        Some(0) => move_forces(rows, |v| r.mul(v), &Along::<0>(x.trans[0])),
+                        Some(1) => move_forces(rows, |v| r.mul(v), &Along::<1>(x.trans[1])),
+                        Some(2) => move_forces(rows, |v| r.mul(v), &Along::<2>(x.trans[2])),
+                        _ => move_forces(rows, |v| r.mul(v), &x.trans),
+                    }
+                    ic.rotated_planar(&r)
+                }};
+            }
             let turned = match link.kind {
-                LinkKind::RevAxis { axis: 0, .. } => ic.rotated_planar(&Planar::<0>::of_matrix(&x.rot)),
-                LinkKind::RevAxis { axis: 1, .. } => ic.rotated_planar(&Planar::<1>::of_matrix(&x.rot)),
-                LinkKind::RevAxis { .. } => ic.rotated_planar(&Planar::<2>::of_matrix(&x.rot)),
+                LinkKind::RevAxis { axis: 0, .. } => planar!(0),
+                LinkKind::RevAxis { axis: 1, .. } => planar!(1),
+                LinkKind::RevAxis { .. } => planar!(2),
                 // (no rotation between a prismatic or fixed joint's frames behind a
                 // translation-only placement)
-                LinkKind::General if link.fixed_axes => ic,
-                LinkKind::General => ic.rotated(&x.rot),
+                LinkKind::General if link.fixed_axes => {
+                    move_forces(rows, |v| *v, &x.trans);
+                    ic
+                }
+                LinkKind::General => {
+                    move_forces(rows, |v| x.rot * v, &x.trans);
+                    ic.rotated(&x.rot)
+                }
             };
+            // (the general turn takes the planar one's products, up to its skipped zeros and
+            // ones; so does the shift along an axis)
             let c = match link.along {
                 Some(0) => turned.translated_along::<0>(x.trans[0]),
                 Some(1) => turned.translated_along::<1>(x.trans[1]),
@@ -263,6 +170,118 @@ fn backward_pass(model: &Model, data: &mut Data, frame: Frame) {
                 data.ic[p] += c;
             }
         }
+    }
+}
+
+/// For a revolute joint about `sign e_K` (DOF `v0`, subtree DOFs `v0..end`): its force
+/// `F = Ic S` (column `K` of `Ic` and `sign e_K x h`) into column `v0` of the rows `fr`, and
+/// its row of `M`, `M(v0, k) = S . F_k = sign F_k[K]`, from the forces in its frame.
+#[inline(always)]
+fn axis_entries<const K: usize>(
+    fr: &mut [f64],
+    m: &mut [f64],
+    n: usize,
+    v0: usize,
+    end: usize,
+    ic: &SpatialInertia,
+    sign: f64,
+) {
+    put_column(fr, n, v0, &axis_force::<K>(ic, sign));
+    debug_assert!(v0 < end && end * n <= m.len());
+    let row = &fr[K * n + v0..K * n + end];
+    // (two at a time: one packed product)
+    let pairs = row.chunks_exact(2);
+    let odd = pairs.remainder().first().map(|f| (v0 + row.len() - 1, *f));
+    for (t, f) in pairs.enumerate() {
+        let k = v0 + 2 * t;
+        let (e0, e1) = (sign * f[0], sign * f[1]);
+        // SAFETY: v0 <= k < k + 1 < end <= n (the subtree's DOFs), so v0 + (k + 1) n < n n =
+        // m.len() (the length asserted by the caller)
+        unsafe {
+            *m.get_unchecked_mut(v0 + k * n) = e0;
+            *m.get_unchecked_mut(v0 + (k + 1) * n) = e1;
+        }
+    }
+    if let Some((k, f)) = odd {
+        m[v0 + k * n] = sign * f;
+    }
+}
+
+/// Column `k` of the `6 x nv` force rows (`fr[c * n + k]` its component `c`, angular first).
+#[inline(always)]
+fn put_column(fr: &mut [f64], n: usize, k: usize, f: &Force) {
+    assert!(k < n && fr.len() >= 6 * n);
+    for (c, x) in [f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z].into_iter().enumerate() {
+        // SAFETY: c < 6 and k < n (asserted), so c n + k < 6 n <= fr.len()
+        unsafe { *fr.get_unchecked_mut(c * n + k) = x };
+    }
+}
+
+/// The six rows of the force columns `lo..hi`.
+#[inline(always)]
+fn rows6(fr: &mut [f64], n: usize, lo: usize, hi: usize) -> [&mut [f64]; 6] {
+    let (r0, rest) = fr.split_at_mut(n);
+    let (r1, rest) = rest.split_at_mut(n);
+    let (r2, rest) = rest.split_at_mut(n);
+    let (r3, rest) = rest.split_at_mut(n);
+    let (r4, r5) = rest.split_at_mut(n);
+    [&mut r0[lo..hi], &mut r1[lo..hi], &mut r2[lo..hi], &mut r3[lo..hi], &mut r4[lo..hi], &mut r5[..hi][lo..]]
+}
+
+/// A placement's translation `p` as the products `p x v` take it.
+trait Offset {
+    /// `p x v`.
+    fn cross(&self, v: &Vec3) -> Vec3;
+}
+
+impl Offset for Vec3 {
+    #[inline(always)]
+    fn cross(&self, v: &Vec3) -> Vec3 {
+        Vec3::cross(self, v)
+    }
+}
+
+/// A translation `d e_A` along the coordinate axis `A`: `p x v` is `d (e_A x v)`, two products
+/// (the general cross product less its zero products).
+struct Along<const A: usize>(f64);
+
+impl<const A: usize> Offset for Along<A> {
+    #[inline(always)]
+    fn cross(&self, v: &Vec3) -> Vec3 {
+        let (i, j) = ((A + 1) % 3, (A + 2) % 3);
+        let mut o = Vec3::zeros();
+        o[i] = -(self.0 * v[j]);
+        o[j] = self.0 * v[i];
+        o
+    }
+}
+
+/// `F = X_up^* F` for every column of `rows` (a force in the body's frame expressed in the
+/// parent's, `parent_from_body = (R, p)`): `lin = R lin`, `ang = R ang + p x lin`, with `turn`
+/// the product by `R` (as `Transform::act_force` and `Planar::force_to_parent` compute it).
+#[inline(always)]
+fn move_forces(rows: [&mut [f64]; 6], turn: impl Fn(&Vec3) -> Vec3, p: &impl Offset) {
+    let [a0, a1, a2, l0, l1, l2] = rows;
+    let len = a0.len();
+    let (a1, a2, l0, l1, l2) = (&mut a1[..len], &mut a2[..len], &mut l0[..len], &mut l1[..len], &mut l2[..len]);
+    let one = |ang: Vec3, lin: Vec3| {
+        let lin = turn(&lin);
+        (turn(&ang) + p.cross(&lin), lin)
+    };
+    // two columns at a time, written lane by lane to adjacent entries (which the compiler
+    // packs into two-wide products), then the odd one
+    let mut t = 0;
+    while t + 2 <= len {
+        let (ang0, lin0) = one(Vec3::new(a0[t], a1[t], a2[t]), Vec3::new(l0[t], l1[t], l2[t]));
+        let (ang1, lin1) = one(Vec3::new(a0[t + 1], a1[t + 1], a2[t + 1]), Vec3::new(l0[t + 1], l1[t + 1], l2[t + 1]));
+        (a0[t], a0[t + 1], a1[t], a1[t + 1], a2[t], a2[t + 1]) = (ang0.x, ang1.x, ang0.y, ang1.y, ang0.z, ang1.z);
+        (l0[t], l0[t + 1], l1[t], l1[t + 1], l2[t], l2[t + 1]) = (lin0.x, lin1.x, lin0.y, lin1.y, lin0.z, lin1.z);
+        t += 2;
+    }
+    if t < len {
+        let (ang, lin) = one(Vec3::new(a0[t], a1[t], a2[t]), Vec3::new(l0[t], l1[t], l2[t]));
+        (a0[t], a1[t], a2[t]) = (ang.x, ang.y, ang.z);
+        (l0[t], l1[t], l2[t]) = (lin.x, lin.y, lin.z);
     }
 }
 

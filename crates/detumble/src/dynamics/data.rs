@@ -24,13 +24,10 @@ pub struct Data {
     /// Composite rigid-body inertia of each subtree, in the body's own frame (about its
     /// origin); computed by CRBA.
     pub ic: Vec<SpatialInertia>,
-    /// Motion-subspace column of each DOF in the frame of the CRBA's products: world axes
-    /// about the world origin within forward dynamics and the reduced dynamics, its tree
-    /// root's axes about that root's origin for `crba` and `crba_upper`.
-    pub(crate) s_frame: Vec<Motion>,
-    /// Pose of each body in the frame of its tree's root body (`root_from_body`, the identity
-    /// for a root); computed by [`crba`](fn@super::crba) and [`super::crba_upper`].
-    pub root_from_body: Vec<Transform>,
+    /// The CRBA's row forces `F_k = Ic S_k` of every DOF as a `6 x nv` matrix by rows
+    /// (component `c` of DOF `k`'s force at `c * nv + k`, angular first), each in the frame of
+    /// the body the pass last reached in its subtree.
+    pub(crate) f_rows: Vec<f64>,
     /// Joint-space mass matrix `M(q)`, `nv x nv` [kg, kg m, kg m^2]: full symmetric after
     /// [`crba`](fn@super::crba), the upper triangle only (the strict lower one left as it was) after
     /// [`super::crba_upper`], `forward_dynamics_crba` and the reduced dynamics.
@@ -80,8 +77,7 @@ impl Data {
             f: vec![Force::ZERO; nb],
             tau: DVector::zeros(nv),
             ic: vec![SpatialInertia::ZERO; nb],
-            s_frame: vec![Motion::ZERO; nv],
-            root_from_body: vec![Transform::IDENTITY; nb],
+            f_rows: vec![0.0; 6 * nv],
             mass_matrix: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
             chol: DMatrix::zeros(nv, nv),

@@ -1,6 +1,7 @@
 //! Forward kinematics: poses, twists and spatial accelerations of every body (RBDA §4.4).
 
 use super::Data;
+use crate::math::sincos::{sin_cos, sin_cos2};
 use crate::math::{Motion, Planar, Transform};
 use crate::model::{Link, LinkKind, Model};
 
@@ -20,6 +21,46 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&
             LinkKind::General => general_body(model, data, i, q, v, a),
         }
     }
+}
+
+/// `parent_from_body` of every body that has a parent for `q`, and nothing else: what the
+/// CRBA reads (it works in body frames only, and a root's placement in the world does not
+/// enter `M`), as [`forward_kinematics`] computes it. The roots' entries are left as they were.
+pub fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    debug_assert_eq!(q.len(), model.nq());
+    let links = model.links();
+    // the axis joints' sines and cosines two at a time (`sin_cos2`), the odd one alone
+    let mut pending: Option<usize> = None;
+    for (i, link) in links.iter().enumerate().filter(|(_, l)| l.parent.is_some()) {
+        match link.kind {
+            LinkKind::RevAxis { .. } => match pending.take() {
+                None => pending = Some(i),
+                Some(j) => {
+                    let [(sj, cj), (si, ci)] = sin_cos2([q[links[j].q], q[link.q]]);
+                    data.parent_from_body[j] = axis_placement(&links[j], sj, cj);
+                    data.parent_from_body[i] = axis_placement(link, si, ci);
+                }
+            },
+            LinkKind::General => data.parent_from_body[i] = model.parent_from_body(i, &q[model.q_range(i)]),
+        }
+    }
+    if let Some(j) = pending {
+        let (s, c) = sin_cos(q[links[j].q]);
+        data.parent_from_body[j] = axis_placement(&links[j], s, c);
+    }
+}
+
+/// The placement of an axis joint from the sine and cosine of its angle (as
+/// [`Planar::of_angle`] takes them).
+#[inline(always)]
+fn axis_placement(link: &Link, s: f64, c: f64) -> Transform {
+    let LinkKind::RevAxis { axis, sign } = link.kind else { unreachable!("an axis joint") };
+    let m = match axis {
+        0 => Planar::<0> { c, s: s * sign }.matrix(),
+        1 => Planar::<1> { c, s: s * sign }.matrix(),
+        _ => Planar::<2> { c, s: s * sign }.matrix(),
+    };
+    Transform::new(m, link.trans)
 }
 
 /// One body on a revolute joint about `sign * e_K` behind the translation `link.trans`.

@@ -38,21 +38,51 @@ fn quadrant(n: i64, s: f64, c: f64) -> (f64, f64) {
     (f64::from_bits(s2 ^ neg_s), f64::from_bits(c2 ^ neg_c))
 }
 
+/// [`sin_cos`] of two angles \[rad\] at once, bit for bit its results: the same operations
+/// lane by lane (which the compiler packs two-wide), the reduction taken for every angle (for
+/// `|x| <= pi/4` it is exact, `n = 0`, `y = (x, 0)`, the arguments of the direct branch), and
+/// the scalar function for both when either angle needs a case the pair skips (beyond `1e5`,
+/// not finite, or cancelling in the reduction's first piece).
+#[inline]
+pub fn sin_cos2(x: [f64; 2]) -> [(f64, f64); 2] {
+    let lanes = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
+    // (NaN fails the comparison too)
+    if !(x[0].abs() < 1.0e5 && x[1].abs() < 1.0e5) {
+        return [sin_cos(x[0]), sin_cos(x[1])];
+    }
+    let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
+    let fn_ = lanes(&|l| (x[l] * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT);
+    let r = lanes(&|l| x[l] - fn_[l] * PIO2_1);
+    let w = lanes(&|l| fn_[l] * PIO2_1T);
+    let y0 = lanes(&|l| r[l] - w[l]);
+    if exponent(x[0]) - exponent(y0[0]) > 16 || exponent(x[1]) - exponent(y0[1]) > 16 {
+        return [sin_cos(x[0]), sin_cos(x[1])];
+    }
+    let y1 = lanes(&|l| (r[l] - y0[l]) - w[l]);
+    let s = lanes(&|l| kernel_sin(y0[l], y1[l]));
+    let c = lanes(&|l| kernel_cos(y0[l], y1[l]));
+    [quadrant(fn_[0] as i64, s[0], c[0]), quadrant(fn_[1] as i64, s[1], c[1])]
+}
+
+/// `pi/2` in 33-bit pieces: the first, then the remainder after it (fdlibm's `pio2_1`,
+/// `pio2_1t`).
+const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331);
+/// `1.5 2^52`: adding and subtracting it rounds `|v| < 2^51` to the nearest integer (no SSE4.1
+/// `round` on baseline x86-64).
+const SHIFT: f64 = 6_755_399_441_055_744.0;
+
 /// `x = n pi/2 + (y0 + y1)` for `pi/4 < |x| < 1e5`, `|y0| <= pi/4` (fdlibm's medium branch).
 #[inline]
 fn reduce(x: f64) -> (i64, f64, f64) {
     // pi/2 in pieces: the first 33 bits, then the next 33, then the next 33, each with the
     // remainder after it (the `t` constants)
-    const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
-    const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331);
     const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
     const PIO2_2T: f64 = f64::from_bits(0x3BA3_198A_2E03_7073);
     const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
     const PIO2_3T: f64 = f64::from_bits(0x397B_839A_2520_49C1);
     let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
-    // n = x 2/pi rounded to nearest by the 1.5 2^52 shift (no SSE4.1 `round` on baseline
-    // x86-64; |x 2/pi| < 2^51 here)
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // n = x 2/pi rounded to nearest by the shift (|x 2/pi| < 2^51 here)
     let fn_ = (x * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT;
     // (n pi/2 exact in the first piece: n < 2^17 and the piece has 33 bits)
     let mut r = x - fn_ * PIO2_1;
@@ -114,7 +144,7 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{sin_cos, sin_cos2};
 
     /// Distance in units in the last place between two finite doubles of the same sign (or
     /// zero).
@@ -174,5 +204,42 @@ mod tests {
             assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits() || (s.is_nan() && s0.is_nan()));
         }
         assert!(worst <= 1);
+    }
+
+    /// The pair is the single function bit for bit, in each lane and each pairing: on angles
+    /// of every range, on both sides of pi/4 (where the single function's direct branch
+    /// ends), next to multiples of pi/2 (where the reduction cancels), beyond 1e5 and not
+    /// finite (which send both lanes to the single function).
+    #[test]
+    fn the_pair_is_the_single_function_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut xs = Vec::new();
+        for scale in [1e-9, 0.5, 0.8, 4.0, 1e3, 9e4] {
+            xs.extend((0..5000).map(|_| scale * (2.0 * uniform() - 1.0)));
+        }
+        for n in -50_i32..=50 {
+            let x = f64::from(n) * std::f64::consts::FRAC_PI_2;
+            xs.extend((-2_i64..=2).map(|k| f64::from_bits((x.to_bits() as i64 + k) as u64)));
+        }
+        let q = std::f64::consts::FRAC_PI_4;
+        xs.extend([q, -q, q.next_up(), q.next_down(), (-q).next_up(), (-q).next_down(), 0.0, -0.0, 1e-310]);
+        xs.extend([1e5, -1e5, 99_999.9, 3e7, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        let same = |a: (f64, f64), b: (f64, f64)| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits();
+        let m = xs.len();
+        for (t, &x) in xs.iter().enumerate() {
+            // paired with its neighbour in the list and with an angle drawn at random from it
+            for y in [xs[(t + 1) % m], xs[(uniform() * m as f64) as usize % m]] {
+                let [a, b] = sin_cos2([x, y]);
+                let (sa, sb) = (sin_cos(x), sin_cos(y));
+                assert!(same(a, sa) || x.is_nan(), "x = {x:e} (with {y:e}): {a:?} against {sa:?}");
+                assert!(same(b, sb) || y.is_nan(), "y = {y:e} (with {x:e}): {b:?} against {sb:?}");
+            }
+        }
     }
 }

@@ -31,6 +31,9 @@ pub struct Link {
     pub v: usize,
     /// Number of DOFs of the joint.
     pub nv: usize,
+    /// One past the last DOF of the subtree rooted at this body (its DOFs are `v..v_end`,
+    /// contiguous in the depth-first order).
+    pub v_end: usize,
     /// Joint specialization.
     pub kind: LinkKind,
     /// Translation of the placement, parent body frame \[m\].
@@ -39,6 +42,10 @@ pub struct Link {
     /// axis (zero in the other two components, as most arm links' offsets are), that axis (0
     /// x, 1 y, 2 z): the shifts by it skip the zero products. `None` otherwise.
     pub along: Option<usize>,
+    /// Whether a child other than the next body (`i + 1`) hangs from this body: backward
+    /// passes that hand a body's result straight to the next one must gather such children's
+    /// in memory.
+    pub side_children: bool,
     /// Whether `parent_from_body` never rotates (a prismatic or fixed joint behind a
     /// translation-only placement): the two frames keep their axes.
     pub fixed_axes: bool,
@@ -60,6 +67,18 @@ impl Link {
             LinkKind::General => None,
         };
         let fixed_axes = translation_only && matches!(body.joint, Joint::Prismatic { .. } | Joint::Fixed);
-        Link { parent: body.parent, q, v, nv: body.joint.nv(), kind, trans, along, fixed_axes }
+        // (`v_end` and `side_children` are set by the model once it knows the subtrees)
+        Link {
+            parent: body.parent,
+            q,
+            v,
+            nv: body.joint.nv(),
+            v_end: v,
+            kind,
+            trans,
+            along,
+            side_children: false,
+            fixed_axes,
+        }
     }
 }

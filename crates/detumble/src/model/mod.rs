@@ -516,11 +516,17 @@ impl ModelBuilder {
         let placement_translation_only: Vec<bool> =
             bodies.iter().map(|b| b.placement.rot == crate::math::Mat3::identity()).collect();
         let massless = bodies.iter().map(|b| b.inertia == crate::math::SpatialInertia::ZERO).collect();
-        let links = bodies
+        let mut links: Vec<Link> = bodies
             .iter()
             .enumerate()
             .map(|(i, b)| Link::new(b, q_idx[i], v_idx[i], placement_translation_only[i]))
             .collect();
+        for i in 0..n {
+            links[i].v_end = links.get(subtree_end[i]).map_or(nv, |l| l.v);
+            if let Some(p) = links[i].parent.filter(|&p| p + 1 != i) {
+                links[p].side_children = true;
+            }
+        }
         let mut model = Model {
             name: self.name,
             bodies,
