@@ -75,9 +75,14 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
     }
     let n = model.nv();
     let m = data.mass_matrix.as_mut_slice();
-    let fr = &mut data.f_rows[..6 * n];
-    // (the unchecked indexing below rests on these lengths and on the model's `v < v_end <= nv`)
+    // (the unchecked indexing below rests on this length and on the model's `v < v_end <= nv`)
     assert_eq!(m.len(), n * n, "a workspace made for another model");
+    let (r0, fr) = data.f_rows.split_at_mut(n);
+    let (r1, fr) = fr.split_at_mut(n);
+    let (r2, fr) = fr.split_at_mut(n);
+    let (r3, fr) = fr.split_at_mut(n);
+    let (r4, fr) = fr.split_at_mut(n);
+    let mut rows: [&mut [f64]; 6] = [r0, r1, r2, r3, r4, &mut fr[..n]];
     // the composite of the body processed next (`i - 1`) when it is the parent: carried in
     // registers, not stored and at once reloaded
     let mut carry = None;
@@ -91,9 +96,9 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
         data.ic[i] = ic;
         let (v0, end) = (link.v, link.v_end);
         match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => axis_entries::<0>(fr, m, n, v0, end, &ic, sign),
-            LinkKind::RevAxis { axis: 1, sign } => axis_entries::<1>(fr, m, n, v0, end, &ic, sign),
-            LinkKind::RevAxis { sign, .. } => axis_entries::<2>(fr, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { axis: 0, sign } => axis_entries::<0>(&mut rows, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { axis: 1, sign } => axis_entries::<1>(&mut rows, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { sign, .. } => axis_entries::<2>(&mut rows, m, n, v0, end, &ic, sign),
             LinkKind::General => match &bodies[i].joint {
                 Joint::Free => {
                     // S = the unit twists of the root's frame: the block is Ic, the rows the
@@ -104,22 +109,28 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
                             .copy_from_slice(&block.as_slice()[k * 6..k * 6 + k + 1]);
                     }
                     for k in v0 + 6..end {
-                        for c in 0..6 {
-                            // SAFETY: k < end <= n and v0 + c < v0 + 6 <= k, so both indices
-                            // are below n n = m.len() and 6 n = fr.len() (asserted above)
-                            unsafe { *m.get_unchecked_mut(v0 + c + k * n) = *fr.get_unchecked(c * n + k) };
+                        for (c, row) in rows.iter().enumerate() {
+                            // SAFETY: k < end <= n and v0 + c < v0 + 6 <= k, so the index is below
+                            // n n = m.len() (asserted above)
+                            unsafe { *m.get_unchecked_mut(v0 + c + k * n) = row[k] };
                         }
                     }
                 }
                 joint => {
                     for k in 0..link.nv {
-                        put_column(fr, n, v0 + k, &general_force(&ic, joint, k));
+                        put_column(&mut rows, v0 + k, &general_force(&ic, joint, k));
                     }
                     for jj in 0..link.nv {
-                        let s = joint.subspace_column(jj).to_vector();
-                        let j = v0 + jj;
+                        // M(j, k) = S_j . F_k (a revolute or prismatic joint's S on one half)
+                        let (j, s) = (v0 + jj, joint.subspace_column(jj));
+                        let dot =
+                            |r: &[&mut [f64]], v: &Vec3, k: usize| (v.x * r[0][k] + v.y * r[1][k]) + v.z * r[2][k];
                         for k in j..end {
-                            m[j + k * n] = (0..6).map(|c| s[c] * fr[c * n + k]).sum();
+                            m[j + k * n] = match joint {
+                                Joint::Revolute { axis } => dot(&rows[..3], axis, k),
+                                Joint::Prismatic { axis } => dot(&rows[3..], axis, k),
+                                _ => dot(&rows[..3], &s.ang, k) + dot(&rows[3..], &s.lin, k),
+                            };
                         }
                     }
                 }
@@ -128,7 +139,15 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
         // move the composite and the subtree's forces into the parent's frame
         if let Some(p) = link.parent {
             let x = &data.parent_from_body[i];
-            let rows = rows6(fr, n, v0, end);
+            let [r0, r1, r2, r3, r4, r5] = &mut rows;
+            let rows = [
+                &mut r0[v0..end],
+                &mut r1[v0..end],
+                &mut r2[v0..end],
+                &mut r3[v0..end],
+                &mut r4[v0..end],
+                &mut r5[v0..end],
+            ];
             macro_rules! planar {
                 ($k:literal) => {{
                     let r = Planar::<$k>::of_matrix(&x.rot);
@@ -178,7 +197,7 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
 /// its row of `M`, `M(v0, k) = S . F_k = sign F_k[K]`, from the forces in its frame.
 #[inline(always)]
 fn axis_entries<const K: usize>(
-    fr: &mut [f64],
+    rows: &mut [&mut [f64]; 6],
     m: &mut [f64],
     n: usize,
     v0: usize,
@@ -186,9 +205,9 @@ fn axis_entries<const K: usize>(
     ic: &SpatialInertia,
     sign: f64,
 ) {
-    put_column(fr, n, v0, &axis_force::<K>(ic, sign));
+    put_column(rows, v0, &axis_force::<K>(ic, sign));
     debug_assert!(v0 < end && end * n <= m.len());
-    let row = &fr[K * n + v0..K * n + end];
+    let row = &rows[K][v0..end];
     // (two at a time: one packed product)
     let pairs = row.chunks_exact(2);
     let odd = pairs.remainder().first().map(|f| (v0 + row.len() - 1, *f));
@@ -207,25 +226,12 @@ fn axis_entries<const K: usize>(
     }
 }
 
-/// Column `k` of the `6 x nv` force rows (`fr[c * n + k]` its component `c`, angular first).
+/// Column `k` of the force rows (`rows[c][k]` its component `c`, angular first).
 #[inline(always)]
-fn put_column(fr: &mut [f64], n: usize, k: usize, f: &Force) {
-    assert!(k < n && fr.len() >= 6 * n);
-    for (c, x) in [f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z].into_iter().enumerate() {
-        // SAFETY: c < 6 and k < n (asserted), so c n + k < 6 n <= fr.len()
-        unsafe { *fr.get_unchecked_mut(c * n + k) = x };
+fn put_column(rows: &mut [&mut [f64]; 6], k: usize, f: &Force) {
+    for (row, x) in rows.iter_mut().zip([f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z]) {
+        row[k] = x;
     }
-}
-
-/// The six rows of the force columns `lo..hi`.
-#[inline(always)]
-fn rows6(fr: &mut [f64], n: usize, lo: usize, hi: usize) -> [&mut [f64]; 6] {
-    let (r0, rest) = fr.split_at_mut(n);
-    let (r1, rest) = rest.split_at_mut(n);
-    let (r2, rest) = rest.split_at_mut(n);
-    let (r3, rest) = rest.split_at_mut(n);
-    let (r4, r5) = rest.split_at_mut(n);
-    [&mut r0[lo..hi], &mut r1[lo..hi], &mut r2[lo..hi], &mut r3[lo..hi], &mut r4[lo..hi], &mut r5[..hi][lo..]]
 }
 
 /// A placement's translation `p` as the products `p x v` take it.
