@@ -2,8 +2,9 @@
 
 use super::Data;
 use crate::math::sincos::{sin_cos, sin_cos2};
+use crate::math::so3::axis_angle_sc;
 use crate::math::{Motion, Planar, Transform};
-use crate::model::{Link, LinkKind, Model};
+use crate::model::{Joint, Link, LinkKind, Model};
 
 /// Computes body placements for `q`, and if given, twists for `v` and spatial accelerations
 /// for `a` (all in body frames; accelerations exclude gravity).
@@ -28,37 +29,46 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&
 /// enter `M`), as [`forward_kinematics`] computes it. The roots' entries are left as they were.
 pub fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.nq());
-    let links = model.links();
-    // the axis joints' sines and cosines two at a time (`sin_cos2`), the odd one alone
+    let (links, bodies) = (model.links(), model.bodies());
+    // a revolute joint behind a translation-only placement: its rotation from the sine and
+    // cosine of its angle alone, which are taken two at a time (`sin_cos2`), the odd one alone
+    let paired = |i: usize| match links[i].kind {
+        LinkKind::RevAxis { .. } => true,
+        LinkKind::General => matches!(bodies[i].joint, Joint::Revolute { .. }) && model.placement_is_translation(i),
+    };
     let mut pending: Option<usize> = None;
     for (i, link) in links.iter().enumerate().filter(|(_, l)| l.parent.is_some()) {
-        match link.kind {
-            LinkKind::RevAxis { .. } => match pending.take() {
-                None => pending = Some(i),
-                Some(j) => {
-                    let [(sj, cj), (si, ci)] = sin_cos2([q[links[j].q], q[link.q]]);
-                    data.parent_from_body[j] = axis_placement(&links[j], sj, cj);
-                    data.parent_from_body[i] = axis_placement(link, si, ci);
-                }
-            },
-            LinkKind::General => data.parent_from_body[i] = model.parent_from_body(i, &q[model.q_range(i)]),
+        if !paired(i) {
+            data.parent_from_body[i] = model.parent_from_body(i, &q[model.q_range(i)]);
+            continue;
+        }
+        match pending.take() {
+            None => pending = Some(i),
+            Some(j) => {
+                let [(sj, cj), (si, ci)] = sin_cos2([q[links[j].q], q[link.q]]);
+                data.parent_from_body[j] = revolute_placement(model, j, sj, cj);
+                data.parent_from_body[i] = revolute_placement(model, i, si, ci);
+            }
         }
     }
     if let Some(j) = pending {
         let (s, c) = sin_cos(q[links[j].q]);
-        data.parent_from_body[j] = axis_placement(&links[j], s, c);
+        data.parent_from_body[j] = revolute_placement(model, j, s, c);
     }
 }
 
-/// The placement of an axis joint from the sine and cosine of its angle (as
-/// [`Planar::of_angle`] takes them).
+/// The placement of body `i`'s revolute joint behind a translation-only placement, from the
+/// sine and cosine of its angle (as [`Model::parent_from_body`] computes it: a coordinate
+/// axis's planar matrix, Rodrigues otherwise).
 #[inline(always)]
-fn axis_placement(link: &Link, s: f64, c: f64) -> Transform {
-    let LinkKind::RevAxis { axis, sign } = link.kind else { unreachable!("an axis joint") };
-    let m = match axis {
-        0 => Planar::<0> { c, s: s * sign }.matrix(),
-        1 => Planar::<1> { c, s: s * sign }.matrix(),
-        _ => Planar::<2> { c, s: s * sign }.matrix(),
+fn revolute_placement(model: &Model, i: usize, s: f64, c: f64) -> Transform {
+    let link = &model.links()[i];
+    let m = match (link.kind, &model.bodies()[i].joint) {
+        (LinkKind::RevAxis { axis: 0, sign }, _) => Planar::<0> { c, s: s * sign }.matrix(),
+        (LinkKind::RevAxis { axis: 1, sign }, _) => Planar::<1> { c, s: s * sign }.matrix(),
+        (LinkKind::RevAxis { sign, .. }, _) => Planar::<2> { c, s: s * sign }.matrix(),
+        (_, Joint::Revolute { axis }) => axis_angle_sc(axis, s, c),
+        _ => unreachable!("a revolute joint"),
     };
     Transform::new(m, link.trans)
 }

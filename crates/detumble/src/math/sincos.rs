@@ -25,16 +25,17 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     quadrant(n, s, c)
 }
 
-/// `(sin, cos)` of `n pi/2 + y` from `s = sin y`, `c = cos y`: an odd `n` swaps them, and the
-/// sine is negated for `n mod 4` of 2 or 3, the cosine for 1 or 2. Selected by bit masks, not
+/// `(sin, cos)` of `n pi/2 + y` from `s = sin y`, `c = cos y`, `n` given by its low two bits
+/// (two's complement): an odd `n` swaps them, and the sine is negated for `n mod 4` of 2 or 3,
+/// the cosine for 1 or 2. Selected by bit masks, not
 /// branches: the quadrant of a random joint angle is not predictable, and a jump table on it
 /// mispredicts most of the time.
 #[inline(always)]
-fn quadrant(n: i64, s: f64, c: f64) -> (f64, f64) {
+fn quadrant(n: u64, s: f64, c: f64) -> (f64, f64) {
     let (sb, cb) = (s.to_bits(), c.to_bits());
-    let swap = 0u64.wrapping_sub((n & 1) as u64);
+    let swap = 0u64.wrapping_sub(n & 1);
     let (s2, c2) = ((sb & !swap) | (cb & swap), (cb & !swap) | (sb & swap));
-    let (neg_s, neg_c) = (((n & 2) as u64) << 62, (((n + 1) & 2) as u64) << 62);
+    let (neg_s, neg_c) = ((n & 2) << 62, (n.wrapping_add(1) & 2) << 62);
     (f64::from_bits(s2 ^ neg_s), f64::from_bits(c2 ^ neg_c))
 }
 
@@ -51,7 +52,8 @@ pub fn sin_cos2(x: [f64; 2]) -> [(f64, f64); 2] {
         return [sin_cos(x[0]), sin_cos(x[1])];
     }
     let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
-    let fn_ = lanes(&|l| (x[l] * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT);
+    let shifted = lanes(&|l| x[l] * std::f64::consts::FRAC_2_PI + SHIFT);
+    let fn_ = lanes(&|l| shifted[l] - SHIFT);
     let r = lanes(&|l| x[l] - fn_[l] * PIO2_1);
     let w = lanes(&|l| fn_[l] * PIO2_1T);
     let y0 = lanes(&|l| r[l] - w[l]);
@@ -61,7 +63,7 @@ pub fn sin_cos2(x: [f64; 2]) -> [(f64, f64); 2] {
     let y1 = lanes(&|l| (r[l] - y0[l]) - w[l]);
     let s = lanes(&|l| kernel_sin(y0[l], y1[l]));
     let c = lanes(&|l| kernel_cos(y0[l], y1[l]));
-    [quadrant(fn_[0] as i64, s[0], c[0]), quadrant(fn_[1] as i64, s[1], c[1])]
+    [quadrant(shifted[0].to_bits(), s[0], c[0]), quadrant(shifted[1].to_bits(), s[1], c[1])]
 }
 
 /// `pi/2` in 33-bit pieces: the first, then the remainder after it (fdlibm's `pio2_1`,
@@ -70,11 +72,14 @@ const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
 const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331);
 /// `1.5 2^52`: adding and subtracting it rounds `|v| < 2^51` to the nearest integer (no SSE4.1
 /// `round` on baseline x86-64).
+/// The sum `v + SHIFT` is `SHIFT + n` exactly, so the low bits of its representation are those
+/// of `n` (two's complement): the quadrant `n mod 4` without a conversion to an integer.
 const SHIFT: f64 = 6_755_399_441_055_744.0;
 
-/// `x = n pi/2 + (y0 + y1)` for `pi/4 < |x| < 1e5`, `|y0| <= pi/4` (fdlibm's medium branch).
+/// `x = n pi/2 + (y0 + y1)` for `pi/4 < |x| < 1e5`, `|y0| <= pi/4` (fdlibm's medium branch),
+/// `n` as the low bits of the first result (see [`SHIFT`]).
 #[inline]
-fn reduce(x: f64) -> (i64, f64, f64) {
+fn reduce(x: f64) -> (u64, f64, f64) {
     // pi/2 in pieces: the first 33 bits, then the next 33, then the next 33, each with the
     // remainder after it (the `t` constants)
     const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
@@ -83,7 +88,8 @@ fn reduce(x: f64) -> (i64, f64, f64) {
     const PIO2_3T: f64 = f64::from_bits(0x397B_839A_2520_49C1);
     let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
     // n = x 2/pi rounded to nearest by the shift (|x 2/pi| < 2^51 here)
-    let fn_ = (x * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT;
+    let shifted = x * std::f64::consts::FRAC_2_PI + SHIFT;
+    let fn_ = shifted - SHIFT;
     // (n pi/2 exact in the first piece: n < 2^17 and the piece has 33 bits)
     let mut r = x - fn_ * PIO2_1;
     let mut w = fn_ * PIO2_1T;
@@ -106,7 +112,7 @@ fn reduce(x: f64) -> (i64, f64, f64) {
         }
     }
     let y1 = (r - y0) - w;
-    (fn_ as i64, y0, y1)
+    (shifted.to_bits(), y0, y1)
 }
 
 /// `sin(x + y)` for `|x| <= pi/4` and a tail `|y| << |x|` (fdlibm `__kernel_sin`; its

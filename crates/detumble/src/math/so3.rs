@@ -9,6 +9,12 @@ use super::{skew, Mat3, Vec3};
 #[inline]
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = super::sincos::sin_cos(angle);
+    axis_angle_sc(axis, s, c)
+}
+
+/// [`axis_angle`] from the sine `s` and cosine `c` of the angle.
+#[inline]
+pub fn axis_angle_sc(axis: &Vec3, s: f64, c: f64) -> Mat3 {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Mat3::new(
