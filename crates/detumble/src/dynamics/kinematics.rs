@@ -14,12 +14,17 @@ use crate::model::{Joint, Link, LinkKind, Model};
 /// specialized at compile time for its axis ([`Planar`]); any other joint the general one.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
     debug_assert_eq!(q.len(), model.nq());
+    // the joint placements first (their sines and cosines two at a time), then the pass
+    joint_placements(model, data, q);
     for (i, link) in model.links().iter().enumerate() {
+        if link.parent.is_none() {
+            data.parent_from_body[i] = model.parent_from_body(i, &q[model.q_range(i)]);
+        }
         match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_body::<0>(data, i, link, sign, q, v, a),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_body::<1>(data, i, link, sign, q, v, a),
-            LinkKind::RevAxis { sign, .. } => revolute_body::<2>(data, i, link, sign, q, v, a),
-            LinkKind::General => general_body(model, data, i, q, v, a),
+            LinkKind::RevAxis { axis: 0, sign } => revolute_body::<0>(data, i, link, sign, v, a),
+            LinkKind::RevAxis { axis: 1, sign } => revolute_body::<1>(data, i, link, sign, v, a),
+            LinkKind::RevAxis { sign, .. } => revolute_body::<2>(data, i, link, sign, v, a),
+            LinkKind::General => general_body(model, data, i, v, a),
         }
     }
 }
@@ -80,13 +85,11 @@ fn revolute_body<const K: usize>(
     i: usize,
     link: &Link,
     sign: f64,
-    q: &[f64],
     v: Option<&[f64]>,
     a: Option<&[f64]>,
 ) {
-    let r = Planar::<K>::of_angle(q[link.q], sign);
+    let r = Planar::<K>::of_matrix(&data.parent_from_body[i].rot);
     let p = link.trans;
-    data.parent_from_body[i] = Transform::new(r.matrix(), p);
     data.world_from_body[i] = match link.parent {
         Some(par) => {
             let w = &data.world_from_body[par];
@@ -120,13 +123,11 @@ fn revolute_body<const K: usize>(
     data.a[i] = ai;
 }
 
-/// One body on any joint: `placement * X_J(q)`, the joint's own motion subspace.
-fn general_body(model: &Model, data: &mut Data, i: usize, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
+/// One body on any joint: `placement * X_J(q)` (already in `data.parent_from_body`), the
+/// joint's own motion subspace.
+fn general_body(model: &Model, data: &mut Data, i: usize, v: Option<&[f64]>, a: Option<&[f64]>) {
     let body = &model.bodies()[i];
-    let qi = &q[model.q_range(i)];
-    // placement: parent_from_body = placement * X_J(q)
-    let x = model.parent_from_body(i, qi);
-    data.parent_from_body[i] = x;
+    let x = data.parent_from_body[i];
     data.world_from_body[i] = match body.parent {
         Some(p) => data.world_from_body[p].compose(&x),
         None => x,
