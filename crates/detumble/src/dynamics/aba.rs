@@ -1,7 +1,7 @@
 //! Articulated-body algorithm for forward dynamics (RBDA Table 7.1, floating base as in §9.3).
 
 use super::Data;
-use crate::math::{Force, Mat6, Motion, Planar, Vec6};
+use crate::math::{Force, Mat6, Motion, Offset, Planar, Transform, Vec6};
 use crate::model::{Joint, Link, LinkKind, Model};
 use nalgebra::{DVector, Matrix3, Vector3};
 
@@ -46,9 +46,13 @@ pub fn aba<'d>(
     for i in (0..model.nb()).rev() {
         let link = &model.links()[i];
         match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_backward::<0>(data, i, link, sign, tau),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_backward::<1>(data, i, link, sign, tau),
-            LinkKind::RevAxis { sign, .. } => revolute_backward::<2>(data, i, link, sign, tau),
+            LinkKind::RevAxis { axis: 0, sign } => {
+                by_offset!(link, o, revolute_backward::<0>(data, i, link, sign, tau, o))
+            }
+            LinkKind::RevAxis { axis: 1, sign } => {
+                by_offset!(link, o, revolute_backward::<1>(data, i, link, sign, tau, o))
+            }
+            LinkKind::RevAxis { sign, .. } => by_offset!(link, o, revolute_backward::<2>(data, i, link, sign, tau, o)),
             LinkKind::General => general_backward(model, data, i, tau),
         }
     }
@@ -56,9 +60,13 @@ pub fn aba<'d>(
     let a0 = Motion::new(Vector3::zeros(), -model.gravity());
     for (i, link) in model.links().iter().enumerate() {
         let ai = match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_forward::<0>(data, i, link, sign, &a0),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_forward::<1>(data, i, link, sign, &a0),
-            LinkKind::RevAxis { sign, .. } => revolute_forward::<2>(data, i, link, sign, &a0),
+            LinkKind::RevAxis { axis: 0, sign } => {
+                by_offset!(link, o, revolute_forward::<0>(data, i, link, sign, &a0, o))
+            }
+            LinkKind::RevAxis { axis: 1, sign } => {
+                by_offset!(link, o, revolute_forward::<1>(data, i, link, sign, &a0, o))
+            }
+            LinkKind::RevAxis { sign, .. } => by_offset!(link, o, revolute_forward::<2>(data, i, link, sign, &a0, o)),
             LinkKind::General => general_forward(model, data, i, &a0),
         };
         data.a[i] = ai;
@@ -66,10 +74,18 @@ pub fn aba<'d>(
     &data.ddq
 }
 
-/// Pass 2 for a revolute joint about `sign * e_K` behind a translation-only placement: `U` is
-/// a column of `IA`, `D` its diagonal entry, the transform to the parent turns one plane.
+/// Pass 2 for a revolute joint about `sign * e_K` behind a translation-only placement (its
+/// translation `trans`): `U` is a column of `IA`, `D` its diagonal entry, the transform to the
+/// parent turns one plane.
 #[inline(always)]
-fn revolute_backward<const K: usize>(data: &mut Data, i: usize, link: &Link, sign: f64, tau: &[f64]) {
+fn revolute_backward<const K: usize>(
+    data: &mut Data,
+    i: usize,
+    link: &Link,
+    sign: f64,
+    tau: &[f64],
+    trans: &impl Offset,
+) {
     let ia = data.ia[i];
     let pa = data.pa[i].to_vector();
     let u: Vec6 = ia.column(K) * sign;
@@ -83,20 +99,28 @@ fn revolute_backward<const K: usize>(data: &mut Data, i: usize, link: &Link, sig
     let pa_a = Force::from_vector(&(pa + ia_a * data.c[i].to_vector() + u * (uu * dinv)));
     let x = &data.parent_from_body[i];
     let r = Planar::<K>::of_matrix(&x.rot);
-    add_to(&mut data.ia[p], &x.act_mat6_planar(&r, &ia_a));
-    data.pa[p] += r.force_to_parent(&x.trans, &pa_a);
+    add_to(&mut data.ia[p], &Transform::act_mat6_planar_by(&r, trans, &ia_a));
+    data.pa[p] += r.force_to_parent(trans, &pa_a);
 }
 
-/// Pass 3 for a revolute joint about `sign * e_K` behind a translation-only placement.
+/// Pass 3 for a revolute joint about `sign * e_K` behind a translation-only placement (its
+/// translation `trans`).
 #[inline(always)]
-fn revolute_forward<const K: usize>(data: &mut Data, i: usize, link: &Link, sign: f64, a0: &Motion) -> Motion {
+fn revolute_forward<const K: usize>(
+    data: &mut Data,
+    i: usize,
+    link: &Link,
+    sign: f64,
+    a0: &Motion,
+    trans: &impl Offset,
+) -> Motion {
     let x = &data.parent_from_body[i];
     let r = Planar::<K>::of_matrix(&x.rot);
     let ap = match link.parent {
         Some(p) => &data.a[p],
         None => a0,
     };
-    let a_par = r.inv_motion(&x.trans, ap);
+    let a_par = r.inv_motion(trans, ap);
     let mut a = a_par + data.c[i];
     let u = data.ab_u[i].column(0);
     let qdd = data.ab_dinv[i][(0, 0)] * (data.ab_uu[i][0] - u.dot(&a.to_vector()));

@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm for the joint-space mass matrix (RBDA Table 6.2).
 
 use super::Data;
-use crate::math::{Force, Planar, SpatialInertia, Vec3};
+use crate::math::{Along, Force, Offset, Planar, SpatialInertia, Vec3};
 use crate::model::{Joint, LinkKind, Model};
 use nalgebra::DMatrix;
 
@@ -231,34 +231,6 @@ fn axis_entries<const K: usize>(
 fn put_column(rows: &mut [&mut [f64]; 6], k: usize, f: &Force) {
     for (row, x) in rows.iter_mut().zip([f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z]) {
         row[k] = x;
-    }
-}
-
-/// A placement's translation `p` as the products `p x v` take it.
-trait Offset {
-    /// `p x v`.
-    fn cross(&self, v: &Vec3) -> Vec3;
-}
-
-impl Offset for Vec3 {
-    #[inline(always)]
-    fn cross(&self, v: &Vec3) -> Vec3 {
-        Vec3::cross(self, v)
-    }
-}
-
-/// A translation `d e_A` along the coordinate axis `A`: `p x v` is `d (e_A x v)`, two products
-/// (the general cross product less its zero products).
-struct Along<const A: usize>(f64);
-
-impl<const A: usize> Offset for Along<A> {
-    #[inline(always)]
-    fn cross(&self, v: &Vec3) -> Vec3 {
-        let (i, j) = ((A + 1) % 3, (A + 2) % 3);
-        let mut o = Vec3::zeros();
-        o[i] = -(self.0 * v[j]);
-        o[j] = self.0 * v[i];
-        o
     }
 }
 

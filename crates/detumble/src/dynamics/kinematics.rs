@@ -3,7 +3,7 @@
 use super::Data;
 use crate::math::sincos::{sin_cos, sin_cos2};
 use crate::math::so3::axis_angle_sc;
-use crate::math::{Motion, Planar, Transform};
+use crate::math::{Motion, Offset, Planar, Transform};
 use crate::model::{Joint, Link, LinkKind, Model};
 
 /// Computes body placements for `q`, and if given, twists for `v` and spatial accelerations
@@ -21,9 +21,13 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&
             data.parent_from_body[i] = model.parent_from_body(i, &q[model.q_range(i)]);
         }
         match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_body::<0>(data, i, link, sign, v, a),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_body::<1>(data, i, link, sign, v, a),
-            LinkKind::RevAxis { sign, .. } => revolute_body::<2>(data, i, link, sign, v, a),
+            LinkKind::RevAxis { axis: 0, sign } => {
+                by_offset!(link, o, revolute_body::<0>(data, i, link, sign, v, a, o))
+            }
+            LinkKind::RevAxis { axis: 1, sign } => {
+                by_offset!(link, o, revolute_body::<1>(data, i, link, sign, v, a, o))
+            }
+            LinkKind::RevAxis { sign, .. } => by_offset!(link, o, revolute_body::<2>(data, i, link, sign, v, a, o)),
             LinkKind::General => general_body(model, data, i, v, a),
         }
     }
@@ -78,7 +82,8 @@ fn revolute_placement(model: &Model, i: usize, s: f64, c: f64) -> Transform {
     Transform::new(m, link.trans)
 }
 
-/// One body on a revolute joint about `sign * e_K` behind the translation `link.trans`.
+/// One body on a revolute joint about `sign * e_K` behind the translation `link.trans` (as the
+/// [`Offset`] `p`).
 #[inline(always)]
 fn revolute_body<const K: usize>(
     data: &mut Data,
@@ -87,15 +92,15 @@ fn revolute_body<const K: usize>(
     sign: f64,
     v: Option<&[f64]>,
     a: Option<&[f64]>,
+    p: &impl Offset,
 ) {
     let r = Planar::<K>::of_matrix(&data.parent_from_body[i].rot);
-    let p = link.trans;
     data.world_from_body[i] = match link.parent {
         Some(par) => {
             let w = &data.world_from_body[par];
-            Transform::new(r.left_mul(&w.rot), w.trans + w.rot * p)
+            Transform::new(r.left_mul(&w.rot), w.trans + p.turned(&w.rot))
         }
-        None => Transform::new(r.matrix(), p),
+        None => Transform::new(r.matrix(), link.trans),
     };
     let Some(v) = v else { return };
     // v_i = X_up v_parent + S qdot, S = sign e_K
@@ -103,7 +108,7 @@ fn revolute_body<const K: usize>(
     let mut vi = match link.parent {
         Some(par) => {
             let vp = &data.v[par];
-            r.inv_motion(&p, vp)
+            r.inv_motion(p, vp)
         }
         None => Motion::ZERO,
     };
@@ -114,7 +119,7 @@ fn revolute_body<const K: usize>(
     let mut ai = match link.parent {
         Some(par) => {
             let ap = &data.a[par];
-            r.inv_motion(&p, ap)
+            r.inv_motion(p, ap)
         }
         None => Motion::ZERO,
     };

@@ -13,6 +13,31 @@
 //! External forces `f_ext` are given per body as spatial forces **in world coordinates, about
 //! the world origin** (so a force `F` at world point `p` is `Force { ang: p x F, lin: F }`).
 
+/// Calls `$call` with `$o` the translation of `$link`'s placement as an [`crate::math::Offset`]: along a
+/// coordinate axis when [`crate::model::Link::along`] says so, else the vector.
+macro_rules! by_offset {
+    ($link:expr, $o:ident, $call:expr) => {
+        match $link.along {
+            Some(0) => {
+                let $o = &$crate::math::Along::<0>($link.trans[0]);
+                $call
+            }
+            Some(1) => {
+                let $o = &$crate::math::Along::<1>($link.trans[1]);
+                $call
+            }
+            Some(2) => {
+                let $o = &$crate::math::Along::<2>($link.trans[2]);
+                $call
+            }
+            _ => {
+                let $o = &$link.trans;
+                $call
+            }
+        }
+    };
+}
+
 pub mod data;
 pub mod kinematics;
 pub mod rnea;

@@ -1,7 +1,7 @@
 //! Recursive Newton-Euler inverse dynamics (RBDA Table 5.1).
 
 use super::Data;
-use crate::math::{Force, Motion, Planar, Transform};
+use crate::math::{Force, Motion, Offset, Planar, Transform};
 use crate::model::{Link, LinkKind, Model};
 use nalgebra::DVector;
 
@@ -37,9 +37,15 @@ pub fn rnea_on_kinematics<'d>(
     let a0 = Motion::new(nalgebra::Vector3::zeros(), -model.gravity());
     for (i, link) in model.links().iter().enumerate() {
         let ai = match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_acceleration::<0>(data, i, link, sign, v, a, &a0),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_acceleration::<1>(data, i, link, sign, v, a, &a0),
-            LinkKind::RevAxis { sign, .. } => revolute_acceleration::<2>(data, i, link, sign, v, a, &a0),
+            LinkKind::RevAxis { axis: 0, sign } => {
+                by_offset!(link, o, revolute_acceleration::<0>(data, i, link, sign, v, a, &a0, o))
+            }
+            LinkKind::RevAxis { axis: 1, sign } => {
+                by_offset!(link, o, revolute_acceleration::<1>(data, i, link, sign, v, a, &a0, o))
+            }
+            LinkKind::RevAxis { sign, .. } => {
+                by_offset!(link, o, revolute_acceleration::<2>(data, i, link, sign, v, a, &a0, o))
+            }
             LinkKind::General => general_acceleration(model, data, i, v, a, &a0),
         };
         data.a[i] = ai;
@@ -62,9 +68,15 @@ pub fn rnea_on_kinematics<'d>(
         let fi = data.f[i];
         let x = &data.parent_from_body[i];
         let fp = match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => revolute_force::<0>(x, &fi, sign, &mut tau[link.v]),
-            LinkKind::RevAxis { axis: 1, sign } => revolute_force::<1>(x, &fi, sign, &mut tau[link.v]),
-            LinkKind::RevAxis { sign, .. } => revolute_force::<2>(x, &fi, sign, &mut tau[link.v]),
+            LinkKind::RevAxis { axis: 0, sign } => {
+                by_offset!(link, o, revolute_force::<0>(x, o, &fi, sign, &mut tau[link.v]))
+            }
+            LinkKind::RevAxis { axis: 1, sign } => {
+                by_offset!(link, o, revolute_force::<1>(x, o, &fi, sign, &mut tau[link.v]))
+            }
+            LinkKind::RevAxis { sign, .. } => {
+                by_offset!(link, o, revolute_force::<2>(x, o, &fi, sign, &mut tau[link.v]))
+            }
             LinkKind::General => {
                 model.bodies()[i].joint.project_force(&fi, &mut tau[link.v..link.v + link.nv]);
                 x.act_force(&fi)
@@ -88,6 +100,7 @@ fn revolute_acceleration<const K: usize>(
     v: &[f64],
     a: &[f64],
     a0: &Motion,
+    trans: &impl Offset,
 ) -> Motion {
     let x = &data.parent_from_body[i];
     let r = Planar::<K>::of_matrix(&x.rot);
@@ -95,7 +108,7 @@ fn revolute_acceleration<const K: usize>(
         Some(p) => &data.a[p],
         None => a0,
     };
-    let mut ai = r.inv_motion(&x.trans, ap);
+    let mut ai = r.inv_motion(trans, ap);
     let (vi, qd) = (&data.v[i], sign * v[link.v]);
     ai += Planar::<K>::cross_rate(vi, qd);
     ai.ang[K] += sign * a[link.v];
@@ -117,10 +130,11 @@ fn general_acceleration(model: &Model, data: &Data, i: usize, v: &[f64], a: &[f6
 }
 
 /// `tau = S^T f` into `tau` and `X_up^T f` (the force on the parent, parent frame) for a
-/// revolute joint about `sign * e_K` behind a translation-only placement `x`.
+/// revolute joint about `sign * e_K` behind a translation-only placement `x` (its translation
+/// `trans`).
 #[inline(always)]
-fn revolute_force<const K: usize>(x: &Transform, f: &Force, sign: f64, tau: &mut f64) -> Force {
+fn revolute_force<const K: usize>(x: &Transform, trans: &impl Offset, f: &Force, sign: f64, tau: &mut f64) -> Force {
     *tau = sign * f.ang[K];
     let r = Planar::<K>::of_matrix(&x.rot);
-    r.force_to_parent(&x.trans, f)
+    r.force_to_parent(trans, f)
 }

@@ -98,14 +98,14 @@ impl<const K: usize> Planar<K> {
     /// `X^-1 m`: a motion in the parent's frame expressed in the body's, for
     /// `parent_from_body = (r, trans)`.
     #[inline(always)]
-    pub fn inv_motion(&self, trans: &Vec3, m: &Motion) -> Motion {
+    pub fn inv_motion(&self, trans: &impl Offset, m: &Motion) -> Motion {
         Motion::new(self.tr_mul(&m.ang), self.tr_mul(&(m.lin - trans.cross(&m.ang))))
     }
 
     /// `X f`: a force in the body's frame expressed in the parent's, for
     /// `parent_from_body = (r, trans)`.
     #[inline(always)]
-    pub fn force_to_parent(&self, trans: &Vec3, f: &Force) -> Force {
+    pub fn force_to_parent(&self, trans: &impl Offset, f: &Force) -> Force {
         let lin = self.mul(&f.lin);
         Force::new(self.mul(&f.ang) + trans.cross(&lin), lin)
     }
@@ -123,6 +123,47 @@ impl<const K: usize> Planar<K> {
         o[Self::I] = x[Self::J];
         o[Self::J] = -x[Self::I];
         o
+    }
+}
+
+/// A placement's translation `p` \[m\] as the products `p x v` take it: any vector, or a
+/// distance along a coordinate axis ([`Along`]), whose products skip the zeros.
+pub trait Offset {
+    /// `p x v`.
+    fn cross(&self, v: &Vec3) -> Vec3;
+    /// `r p`, the offset in the axes that `r` turns it into.
+    fn turned(&self, r: &Mat3) -> Vec3;
+}
+
+impl Offset for Vec3 {
+    #[inline(always)]
+    fn cross(&self, v: &Vec3) -> Vec3 {
+        Vec3::cross(self, v)
+    }
+    #[inline(always)]
+    fn turned(&self, r: &Mat3) -> Vec3 {
+        r * self
+    }
+}
+
+/// The translation `d e_A` \[m\] along the coordinate axis `A` (0 x, 1 y, 2 z): `p x v` is
+/// `d (e_A x v)`, two products (the general cross product less its zero products, so the two
+/// agree exactly up to the sign of a zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Along<const A: usize>(pub f64);
+
+impl<const A: usize> Offset for Along<A> {
+    #[inline(always)]
+    fn cross(&self, v: &Vec3) -> Vec3 {
+        let (i, j) = ((A + 1) % 3, (A + 2) % 3);
+        let mut o = Vec3::zeros();
+        o[i] = -(self.0 * v[j]);
+        o[j] = self.0 * v[i];
+        o
+    }
+    #[inline(always)]
+    fn turned(&self, r: &Mat3) -> Vec3 {
+        r.column(A) * self.0
     }
 }
 

@@ -11,7 +11,7 @@ pub mod transform;
 pub mod axis_rot;
 pub mod inertia;
 
-pub use axis_rot::{coordinate_axis, Planar};
+pub use axis_rot::{coordinate_axis, Along, Offset, Planar};
 pub use inertia::SpatialInertia;
 pub use spatial::{Force, Motion};
 pub use transform::Transform;

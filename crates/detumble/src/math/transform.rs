@@ -125,16 +125,23 @@ impl Transform {
     /// in `r`): the three blocks turn by congruences that touch one plane.
     #[inline]
     pub fn act_mat6_planar<const K: usize>(&self, r: &super::Planar<K>, i_b: &Mat6) -> Mat6 {
+        Self::act_mat6_planar_by(r, &self.trans, i_b)
+    }
+
+    /// [`Transform::act_mat6_planar`] for the transform `(r, trans)`, the translation as an
+    /// [`Offset`](super::Offset) (along one axis, the shift skips the zero products).
+    #[inline]
+    pub fn act_mat6_planar_by<const K: usize>(r: &super::Planar<K>, trans: &impl super::Offset, i_b: &Mat6) -> Mat6 {
         let a = i_b.fixed_view::<3, 3>(0, 0).into_owned();
         let b = i_b.fixed_view::<3, 3>(0, 3).into_owned();
         let c = i_b.fixed_view::<3, 3>(3, 3).into_owned();
-        Self::shift_blocks(&self.trans, &r.congruence(&a), &r.congruence(&b), &r.congruence(&c))
+        Self::shift_blocks(trans, &r.congruence(&a), &r.congruence(&b), &r.congruence(&c))
     }
 
     /// The blocks of a symmetric spatial operator rotated into `a`'s axes, moved to `a`'s
     /// origin `trans` away (the second half of RBDA eq. 2.66, `P = [trans x]`).
     #[inline(always)]
-    fn shift_blocks(trans: &Vec3, ar: &Mat3, br: &Mat3, cr: &Mat3) -> Mat6 {
+    fn shift_blocks(trans: &impl super::Offset, ar: &Mat3, br: &Mat3, cr: &Mat3) -> Mat6 {
         // products with P = [trans x] as cross products (P has six non-zeros), and
         // (P C) P = -(P (P C)^T)^T since P^T = -P
         let cross_cols = |m: &Mat3| {
