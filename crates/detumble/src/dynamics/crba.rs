@@ -14,8 +14,7 @@ use nalgebra::DMatrix;
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     debug_assert_eq!(q.len(), model.nq());
     super::kinematics::joint_placements(model, data, q);
-    crba_from_placements(model, data);
-    fill_lower_triangle(model, data);
+    crba_pass::<true>(model, data);
     &data.mass_matrix
 }
 
@@ -65,6 +64,13 @@ pub fn fill_lower_triangle(model: &Model, data: &mut Data) {
 /// block of `M` is its composite inertia, and its rows for the DOFs below it are the forces
 /// in its frame.
 pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
+    crba_pass::<false>(model, data);
+}
+
+/// [`crba_from_placements`], with `FULL` each entry mirrored below the diagonal too (the
+/// symmetric `M` of [`crba`](fn@crba); a row of `M` above the diagonal is a column below it,
+/// contiguous).
+fn crba_pass<const FULL: bool>(model: &Model, data: &mut Data) {
     let bodies = model.bodies();
     let links = model.links();
     // (only a body with side children gathers their composites in `data.ic` before its turn)
@@ -96,9 +102,9 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
         data.ic[i] = ic;
         let (v0, end) = (link.v, link.v_end);
         match link.kind {
-            LinkKind::RevAxis { axis: 0, sign } => axis_entries::<0>(&mut rows, m, n, v0, end, &ic, sign),
-            LinkKind::RevAxis { axis: 1, sign } => axis_entries::<1>(&mut rows, m, n, v0, end, &ic, sign),
-            LinkKind::RevAxis { sign, .. } => axis_entries::<2>(&mut rows, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { axis: 0, sign } => axis_entries::<0, FULL>(&mut rows, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { axis: 1, sign } => axis_entries::<1, FULL>(&mut rows, m, n, v0, end, &ic, sign),
+            LinkKind::RevAxis { sign, .. } => axis_entries::<2, FULL>(&mut rows, m, n, v0, end, &ic, sign),
             LinkKind::General => match &bodies[i].joint {
                 Joint::Free => {
                     // S = the unit twists of the root's frame: the block is Ic, the rows the
@@ -107,6 +113,18 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
                     for k in 0..6 {
                         m[(v0 + k) * n + v0..(v0 + k) * n + v0 + k + 1]
                             .copy_from_slice(&block.as_slice()[k * 6..k * 6 + k + 1]);
+                    }
+                    if FULL {
+                        // (mirrored from the upper triangle: a composite's rotational inertia
+                        // is symmetric to round-off only)
+                        for c in 0..6 {
+                            for r in c + 1..6 {
+                                m[(v0 + c) * n + v0 + r] = m[(v0 + r) * n + v0 + c];
+                            }
+                        }
+                        for (c, row) in rows.iter().enumerate() {
+                            m[(v0 + c) * n + v0 + 6..(v0 + c) * n + end].copy_from_slice(&row[v0 + 6..end]);
+                        }
                     }
                     for k in v0 + 6..end {
                         for (c, row) in rows.iter().enumerate() {
@@ -131,6 +149,9 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
                                 Joint::Prismatic { axis } => dot(&rows[3..], axis, k),
                                 _ => dot(&rows[..3], &s.ang, k) + dot(&rows[3..], &s.lin, k),
                             };
+                            if FULL {
+                                m[k + j * n] = m[j + k * n];
+                            }
                         }
                     }
                 }
@@ -196,7 +217,7 @@ pub(crate) fn crba_from_placements(model: &Model, data: &mut Data) {
 /// `F = Ic S` (column `K` of `Ic` and `sign e_K x h`) into column `v0` of the rows `fr`, and
 /// its row of `M`, `M(v0, k) = S . F_k = sign F_k[K]`, from the forces in its frame.
 #[inline(always)]
-fn axis_entries<const K: usize>(
+fn axis_entries<const K: usize, const FULL: bool>(
     rows: &mut [&mut [f64]; 6],
     m: &mut [f64],
     n: usize,
@@ -223,6 +244,12 @@ fn axis_entries<const K: usize>(
     }
     if let Some((k, f)) = odd {
         m[v0 + k * n] = sign * f;
+    }
+    if FULL {
+        // (the same entries below the diagonal: column v0 from the diagonal down)
+        for (e, f) in m[v0 * n + v0..v0 * n + end].iter_mut().zip(row) {
+            *e = sign * f;
+        }
     }
 }
 
