@@ -4,7 +4,8 @@
 //! |---|---|
 //! | [`forward_kinematics`] | `parent_from_body`, `world_from_body`, `v`, `a` |
 //! | [`rnea`](fn@rnea) | kinematics + `f`, `tau` |
-//! | [`crba`](fn@crba) | `parent_from_body`, `world_from_body`, `ic`, `mass_matrix` |
+//! | [`kinematics::joint_placements`] | `parent_from_body` of the bodies below a parent |
+//! | [`crba`](fn@crba) | `parent_from_body` of the bodies below a parent, `ic`, `mass_matrix` |
 //! | [`crba_upper`] | the same, `mass_matrix` on and above the diagonal only (Pinocchio's `crba`) |
 //! | [`aba`](fn@aba) | kinematics + `ia`, `pa`, `c`, `ddq` |
 //! | [`forward_dynamics_crba`] | `rnea` + `crba_upper` + `bias`, `chol`, `ddq` |
@@ -13,8 +14,9 @@
 //! External forces `f_ext` are given per body as spatial forces **in world coordinates, about
 //! the world origin** (so a force `F` at world point `p` is `Force { ang: p x F, lin: F }`).
 
-/// Calls `$call` with `$o` the translation of `$link`'s placement as an [`crate::math::Offset`]: along a
-/// coordinate axis when [`crate::model::Link::along`] says so, else the vector.
+/// Calls `$call` with `$o` the translation of `$link`'s placement as an
+/// [`crate::math::Offset`]: along a coordinate axis when [`crate::model::Link::along`] says
+/// so, else the vector.
 macro_rules! by_offset {
     ($link:expr, $o:ident, $call:expr) => {
         match $link.along {
