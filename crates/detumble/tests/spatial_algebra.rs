@@ -119,6 +119,16 @@ fn inertia_forms_and_transport_agree() {
     assert!(neg.check_physical().unwrap_err().contains("negative mass"));
 }
 
+/// A random inertia whose `i_o` is symmetric to round-off only, as a composite's is: its
+/// off-diagonal entries broken by a few ulps.
+fn lopsided_inertia(rng: &mut Rng) -> SpatialInertia {
+    let mut i = rng.inertia();
+    i.i_o[(1, 0)] *= 1.0 + 4.0 * f64::EPSILON;
+    i.i_o[(2, 1)] *= 1.0 - 2.0 * f64::EPSILON;
+    i.i_o[(0, 2)] *= 1.0 + 2.0 * f64::EPSILON;
+    i
+}
+
 /// The planar turn of an inertia is the general one by the rotation's matrix, exactly (the
 /// same products less the zeros and ones, each off-diagonal entry from the same row), for every
 /// axis and quadrant, on inertias whose rotational part is symmetric only to round-off; rotating
@@ -133,11 +143,7 @@ fn the_planar_turn_of_an_inertia_is_the_general_one() {
     }
     let mut rng = Rng::new(7);
     for n in 0..N {
-        let mut i = rng.inertia();
-        // (a composite's i_o is symmetric to round-off only: break it by a few ulps)
-        i.i_o[(1, 0)] *= 1.0 + 4.0 * f64::EPSILON;
-        i.i_o[(2, 1)] *= 1.0 - 2.0 * f64::EPSILON;
-        i.i_o[(0, 2)] *= 1.0 + 2.0 * f64::EPSILON;
+        let i = lopsided_inertia(&mut rng);
         let q = -3.0 + 6.0 * n as f64 / N as f64;
         check::<0>(&i, q);
         check::<1>(&i, q);
@@ -165,10 +171,7 @@ fn the_shift_along_an_axis_is_the_general_one() {
     }
     let mut rng = Rng::new(8);
     for _ in 0..N {
-        let mut i = rng.inertia();
-        i.i_o[(1, 0)] *= 1.0 + 4.0 * f64::EPSILON;
-        i.i_o[(2, 1)] *= 1.0 - 2.0 * f64::EPSILON;
-        i.i_o[(0, 2)] *= 1.0 + 2.0 * f64::EPSILON;
+        let i = lopsided_inertia(&mut rng);
         let dist = rng.range(-3.0, 3.0);
         check::<0>(&i, dist);
         check::<1>(&i, dist);

@@ -184,7 +184,7 @@ fn general_backward(model: &Model, data: &mut Data, i: usize, tau: &[f64]) {
     let p = body.parent.expect("non-root by construction");
     let x = &data.parent_from_body[i];
     let f = Force::from_vector(&pa_a);
-    if matches!(body.joint, Joint::Prismatic { .. } | Joint::Fixed) && model.placement_is_translation(i) {
+    if model.links()[i].fixed_axes {
         // no rotation between the frames: only the shift to the parent's origin
         add_to(&mut data.ia[p], &x.act_mat6_translation(&ia_a));
         data.pa[p] += Force::new(f.ang + x.trans.cross(&f.lin), f.lin);

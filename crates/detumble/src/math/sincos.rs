@@ -169,19 +169,23 @@ mod tests {
         (key(a) - key(b)).unsigned_abs()
     }
 
+    /// Uniform doubles in `[0, 1)` from a xorshift generator seeded with `state`.
+    fn xorshift(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// Against the standard library (glibc's correctly rounded-in-practice `sincos`) on a
     /// million angles spread over every range a joint or a target angle takes, the reduction's
     /// branches and the points where it cancels (near multiples of pi/2): both results are
     /// faithful (error < 1 ulp), so they are the same double or neighbours, 1 ulp apart.
     #[test]
     fn it_is_within_one_ulp_of_the_standard_library() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = xorshift(0x2545_f491_4f6c_dd1d);
         let mut worst = 0;
         let mut check = |x: f64| {
             let (s, c) = sin_cos(x);
@@ -218,13 +222,7 @@ mod tests {
     /// finite (which send both lanes to the single function).
     #[test]
     fn the_pair_is_the_single_function_bit_for_bit() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = xorshift(0x9e37_79b9_7f4a_7c15);
         let mut xs = Vec::new();
         for scale in [1e-9, 0.5, 0.8, 4.0, 1e3, 9e4] {
             xs.extend((0..5000).map(|_| scale * (2.0 * uniform() - 1.0)));
